@@ -1,0 +1,101 @@
+"""Rest-shape growth: the Lockhart law with positive part and the eta stress feedback.
+
+``dM0/dt = (k_c Delta - eta/2 (D Delta + Delta D))_+``, with ``k_c = kappa (1 + gamma)``,
+``gamma ~ U(-noise, noise)`` drawn afresh for every cell at every step, ``D`` the deviatoric
+stress and ``(.)_+`` the positive part (eigenvalues clamped at 0, so rest shapes never
+shrink). Since M0 is kept coaxial with M, Delta, the stress and the growth are all diagonal
+in M's principal frame, so a step only changes the two rest-shape eigenvalues.
+
+Two choices the paper leaves open are selectable:
+
+* ``driver``: ``"strain"`` uses ``Delta = (M - M0) / tr M0`` (the authors' code), and
+  ``"deformation"`` uses ``Delta = M - M0`` (the paper's equation).
+* ``stress``: ``"authors"`` uses ``sigma = mu A (M - M0)/tr M0`` (their code), ``"paper"``
+  uses ``sigma = 2 mu (M - M0)/tr M0 + lambda tr(.) I`` (the main text).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class GrowthLaw:
+    eta: float = 0.0
+    noise: float = 0.1
+    driver: str = "strain"
+    stress: str = "authors"
+    mu: float = 1.0
+    lam: float = 0.0
+
+
+@dataclass(frozen=True)
+class GrowthStep:
+    """Everything a growth update computes, in M's principal frame (major, minor)."""
+
+    rest_shape: np.ndarray      # (n, 2) updated rest-shape eigenvalues
+    rate: np.ndarray            # (n, 2) dM0/dt after the positive part
+    rate_raw: np.ndarray        # (n, 2) before the positive part
+    strain: np.ndarray          # (n, 2) (M - M0)/tr M0
+    stress: np.ndarray          # (n, 2) principal stresses
+    stiffness: np.ndarray       # (n, 2) relative stiffness modulation E~ (NaN where undefined)
+    kappa: np.ndarray           # (n,) noisy rates k_c
+
+
+def principal_values(trace: np.ndarray, gap: np.ndarray) -> np.ndarray:
+    """Major and minor eigenvalues of M from its trace and eigenvalue gap."""
+    return np.stack([0.5 * (trace + gap), 0.5 * (trace - gap)], axis=1)
+
+
+def stress_principal(shape_eigs, rest_shape, area, law: GrowthLaw) -> np.ndarray:
+    """Principal stresses along M's major and minor axes."""
+    s = rest_shape.sum(axis=1)
+    strain = (shape_eigs - rest_shape) / s[:, None]
+    if law.stress == "authors":
+        return law.mu * area[:, None] * strain
+    return 2.0 * law.mu * strain + law.lam * strain.sum(axis=1, keepdims=True)
+
+
+def noisy_rates(kappa: np.ndarray, noise: float, rng: np.random.Generator) -> np.ndarray:
+    """``kappa (1 + gamma)`` with gamma uniform in [-noise, noise], one draw per cell."""
+    if noise == 0:
+        return np.asarray(kappa, dtype=float).copy()
+    return kappa * (1.0 + rng.uniform(-noise, noise, size=len(kappa)))
+
+
+def grow(shape_eigs: np.ndarray, rest_shape: np.ndarray, area: np.ndarray, kappa: np.ndarray,
+         law: GrowthLaw, dt: float = 1.0) -> GrowthStep:
+    """One explicit (forward Euler) growth update of the rest shapes.
+
+    Parameters
+    ----------
+    shape_eigs : ndarray (n, 2)
+        Eigenvalues of the current shape matrix M (major, minor) of the relaxed tissue.
+    rest_shape : ndarray (n, 2)
+        Rest-shape eigenvalues along the same axes.
+    area : ndarray (n,)
+        Cell areas (the authors' stress carries a factor A).
+    kappa : ndarray (n,)
+        Per-cell growth rates for this step, noise included (see :func:`noisy_rates`).
+    law : GrowthLaw
+    dt : float
+        Time step; dt = 1 is the authors' one update per relaxation.
+
+    Returns
+    -------
+    GrowthStep
+    """
+    s = rest_shape.sum(axis=1)
+    diff = shape_eigs - rest_shape
+    strain = diff / s[:, None]
+    delta = strain if law.driver == "strain" else diff
+    sigma = stress_principal(shape_eigs, rest_shape, area, law)
+    dev = 0.5 * (sigma[:, 0] - sigma[:, 1])
+    D = np.stack([dev, -dev], axis=1)
+    lockhart = kappa[:, None] * delta
+    raw = lockhart - law.eta * D * delta
+    rate = np.maximum(raw, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        stiff = np.where(np.abs(lockhart) > 0, (lockhart - raw) / lockhart, np.nan)
+    return GrowthStep(rest_shape + dt * rate, rate, raw, strain, sigma, stiff, np.asarray(kappa, float))

@@ -1,0 +1,171 @@
+"""Quasi-static relaxation: minimise the tissue energy over the free vertex coordinates.
+
+The default is NLopt's LD_LBFGS with exact gradients and a force-based stopping rule: the
+relaxation has converged when the largest force component ``max |dU/dx|`` falls below
+``gtol``. NLopt's own status near the round-off floor (ROUNDOFF_LIMITED, FAILURE) is
+expected; we then restart L-BFGS from the best point a few times before declaring the
+relaxation unconverged. LN_SBPLX (the authors' derivative-free choice) is selectable for
+side-by-side checks. Every relaxation has an evaluation cap and a wall-time cap.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import nlopt
+import numpy as np
+
+from .energy import EnergyModel
+from .tissue import Topology
+
+NLOPT_STATUS = {
+    1: "SUCCESS", 2: "STOPVAL_REACHED", 3: "FTOL_REACHED", 4: "XTOL_REACHED",
+    5: "MAXEVAL_REACHED", 6: "MAXTIME_REACHED", -1: "FAILURE", -2: "INVALID_ARGS",
+    -3: "OUT_OF_MEMORY", -4: "ROUNDOFF_LIMITED", -5: "FORCED_STOP",
+}
+
+
+@dataclass(frozen=True)
+class RelaxSettings:
+    """Stopping rules of one relaxation.
+
+    Attributes
+    ----------
+    method : {"lbfgs", "tnewton", "sbplx"}
+    gtol : float
+        Converged when max |dU/dx| over the free coordinates is below this.
+    max_evaluations : int
+    max_seconds : float
+    vector_storage : int
+        L-BFGS memory (NLopt's default is far larger and costs ~1 ms per iteration).
+    restarts : int
+        Restarts from the best point after NLopt stops early.
+    xtol_abs : float
+        SubPlex only: absolute coordinate tolerance (the authors used 1e-5).
+    """
+
+    method: str = "lbfgs"
+    gtol: float = 1e-6
+    max_evaluations: int = 20000
+    max_seconds: float = 120.0
+    vector_storage: int = 10
+    restarts: int = 3
+    xtol_abs: float = 1e-5
+    initial_step: float = 1e-3
+
+
+@dataclass(frozen=True)
+class RelaxResult:
+    vertices: np.ndarray
+    energy: float
+    grad_norm: float
+    iterations: int
+    evaluations: int
+    seconds: float
+    status: str
+    converged: bool
+    worst_vertex: int = -1
+
+
+class _Objective:
+    """Energy over the free coordinates, keeping the best point seen."""
+
+    def __init__(self, model, topo, rest, X0, free, gtol, with_grad):
+        self.model, self.topo, self.rest = model, topo, rest
+        self.X = X0.copy()
+        self.free = free
+        self.gtol = gtol
+        self.with_grad = with_grad
+        self.evaluations = 0
+        self.best_f = np.inf
+        self.best_x = X0[free].ravel().copy()
+        self.best_g = np.inf
+        self.nonfinite = False
+
+    def __call__(self, x, grad):
+        self.evaluations += 1
+        self.X[self.free] = x.reshape(-1, 3)
+        terms = self.model.evaluate(self.X, self.topo, self.rest, grad=True)
+        f = terms.total
+        g = terms.grad[self.free].ravel()
+        if not np.isfinite(f) or not np.all(np.isfinite(g)):
+            self.nonfinite = True
+            self.opt.force_stop()
+            return float("inf")
+        if grad.size:
+            grad[:] = g
+        gmax = float(np.abs(g).max()) if g.size else 0.0
+        if f < self.best_f:
+            self.best_f, self.best_x, self.best_g = f, x.copy(), gmax
+        if self.with_grad and gmax < self.gtol:
+            self.best_f, self.best_x, self.best_g = f, x.copy(), gmax
+            self.opt.force_stop()
+        return f
+
+
+def relax(model: EnergyModel, topo: Topology, rest_shape: np.ndarray, X0: np.ndarray,
+          fixed: np.ndarray, settings: RelaxSettings = RelaxSettings()) -> RelaxResult:
+    """Minimise the energy from ``X0`` with the ``fixed`` vertices held in place.
+
+    Returns
+    -------
+    RelaxResult
+        The best vertices found, their energy, ``grad_norm`` = max |force| on the free
+        coordinates, NLopt iterations (= evaluations for L-BFGS line searches counted
+        separately), evaluations, seconds, the final NLopt status and whether the force
+        criterion was met.
+    """
+    free = ~np.asarray(fixed, dtype=bool)
+    n = 3 * int(free.sum())
+    t0 = time.perf_counter()
+    with_grad = settings.method != "sbplx"
+    obj = _Objective(model, topo, rest_shape, X0, free, settings.gtol, with_grad)
+    x = X0[free].ravel().copy()
+    status = "NOT_RUN"
+    iterations = 0
+    algorithm = {"lbfgs": nlopt.LD_LBFGS, "tnewton": nlopt.LD_TNEWTON_PRECOND_RESTART,
+                 "sbplx": nlopt.LN_SBPLX}[settings.method]
+    for attempt in range(1 + (settings.restarts if with_grad else 0)):
+        remaining_evals = settings.max_evaluations - obj.evaluations
+        remaining_time = settings.max_seconds - (time.perf_counter() - t0)
+        if remaining_evals <= 0 or remaining_time <= 0:
+            break
+        opt = nlopt.opt(algorithm, n)
+        obj.opt = opt
+        opt.set_min_objective(obj)
+        opt.set_maxeval(int(remaining_evals))
+        opt.set_maxtime(float(remaining_time))
+        if with_grad:
+            opt.set_vector_storage(settings.vector_storage)
+            opt.set_ftol_rel(0.0)
+            opt.set_xtol_rel(0.0)
+        else:
+            opt.set_xtol_abs(settings.xtol_abs)
+            opt.set_initial_step(settings.initial_step)
+        try:
+            opt.optimize(x)
+            code = opt.last_optimize_result()
+        except nlopt.ForcedStop:
+            code = -5
+        except nlopt.RoundoffLimited:
+            code = -4
+        except (RuntimeError, nlopt.runtime_error):
+            code = -1
+        iterations += opt.get_numevals()
+        status = NLOPT_STATUS.get(code, str(code))
+        x = obj.best_x.copy()
+        if obj.nonfinite or not with_grad:
+            break
+        if obj.best_g < settings.gtol or code in (5, 6):
+            break
+    X = X0.copy()
+    X[free] = x.reshape(-1, 3)
+    terms = model.evaluate(X, topo, rest_shape, grad=True)
+    force = np.where(free[:, None], np.abs(terms.grad), 0.0).max(axis=1)
+    gnorm = float(force.max()) if n else 0.0
+    worst = int(np.argmax(force)) if n else -1
+    if obj.nonfinite:
+        status = "NONFINITE"
+    converged = (not obj.nonfinite) and (gnorm < settings.gtol if with_grad else code == 4)
+    return RelaxResult(X, terms.total, gnorm, iterations, obj.evaluations,
+                       time.perf_counter() - t0, status, bool(converged), worst)

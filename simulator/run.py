@@ -1,0 +1,287 @@
+"""The time loop: relax, measure, grow, (divide), repeat until the tissue area target.
+
+:func:`simulate` runs one scene into one run folder (see :mod:`simulator.io`). Step 0 is
+the relaxed initial dome; at every step the relaxed tissue is measured, then the rest shapes
+grow by one explicit step ``dt`` and the tissue is relaxed again. The run stops at the first
+step whose tissue area reaches ``stop.area_total`` (or ``area_ratio`` times the initial
+area), or after ``stop.max_steps`` steps. A relaxation that does not converge, produces a
+non-finite number or inverts a cell stops the run with a :class:`SimulationError` that
+names the step, the cell and the cause; what was written stays valid and ``resume=True``
+continues from the last checkpoint with identical numbers.
+"""
+from __future__ import annotations
+
+import json
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__, division, geometry, io, lattice, measure
+from .energy import EnergyModel
+from .growth import GrowthLaw, grow, noisy_rates
+from .relax import RelaxResult, RelaxSettings, relax
+from .scene import Scene
+from .tissue import BOUNDARY, MERISTEM, PRIMORDIUM, Tissue, Topology
+
+
+class SimulationError(RuntimeError):
+    """A run that cannot go on; the message names the step, the cell and the cause."""
+
+
+@dataclass(frozen=True)
+class Model:
+    energy: EnergyModel
+    law: GrowthLaw
+    relax: RelaxSettings
+    dt: float
+    area_factor: float | None
+
+
+def model_from_scene(scene: Scene) -> Model:
+    """The energy, growth law and relaxation settings a scene asks for."""
+    mech = dict(scene["mechanics"])
+    g = scene["growth"]
+    energy = EnergyModel(**mech)
+    law = GrowthLaw(eta=g["eta"], noise=g["noise"], driver=g["driver"], stress=g["stress"],
+                    mu=mech["mu"], lam=mech["lam"])
+    div = scene["division"]
+    return Model(energy, law, RelaxSettings(**scene["relax"]), float(g["dt"]),
+                 div["area_factor"] if div["enabled"] else None)
+
+
+def initial_tissue(scene: Scene) -> Tissue:
+    """The mapped, unrelaxed dome of a scene (rest shapes equal to the mapped cells')."""
+    lat, g = scene["lattice"], scene["growth"]
+    tissue, _ = lattice.build_dome(lat["rings"], scene["primordium"]["axial"], g["kappa_s"], g["kappa_f"],
+                                   radius=lat["radius"], flat=lat["flat"])
+    return tissue
+
+
+def check_tissue(tissue: Tissue, result: RelaxResult, step: int) -> None:
+    """Raise :class:`SimulationError` for a failed relaxation or a broken cell."""
+    X, topo = result.vertices, tissue.topology
+    if not np.all(np.isfinite(X)) or not np.isfinite(result.energy):
+        raise SimulationError(f"step {step}: relaxation produced a non-finite energy or position "
+                              f"(status {result.status}); no cell can be blamed")
+    C, _ = geometry.centroids(X, topo)
+    N = geometry.vector_area(X, topo)
+    n = N / np.linalg.norm(N, axis=1)[:, None]
+    signed = np.einsum("ij,ij->i", n[topo.fan_cell],
+                       geometry._cross(X[topo.fan_a] - C[topo.fan_cell], X[topo.fan_b] - C[topo.fan_cell]))
+    if np.any(signed <= 0):
+        t = int(np.argmin(signed))
+        raise SimulationError(f"step {step}: cell {int(topo.fan_cell[t])} is inverted "
+                              f"(its fan triangle on wall {int(topo.fan_a[t])}-{int(topo.fan_b[t])} "
+                              f"has signed area {signed[t] / 2:.3g})")
+    if not result.converged:
+        raise SimulationError(
+            f"step {step}: relaxation did not converge (status {result.status}, max force "
+            f"{result.grad_norm:.3g} after {result.evaluations} evaluations, {result.seconds:.1f} s)"
+            + _worst_cell(tissue, result))
+
+
+def _worst_cell(tissue: Tissue, result: RelaxResult) -> str:
+    """Name the cell around the largest residual force and its shortest wall."""
+    v = result.worst_vertex
+    if v < 0:
+        return ""
+    topo = tissue.topology
+    cells = np.unique(topo.fan_cell[topo.fan_a == v])
+    X = result.vertices
+    wall = np.linalg.norm(X[topo.fan_b] - X[topo.fan_a], axis=1)
+    walls = [float(wall[topo.fan_cell == c].min()) for c in cells]
+    c = int(cells[int(np.argmin(walls))]) if len(cells) else -1
+    return (f"; the largest force is on vertex {v}, at cell {c} whose shortest wall is "
+            f"{min(walls):.3g}" if len(cells) else "")
+
+
+def _region_area(area, region, which):
+    return float(area[region == which].sum())
+
+
+def tissue_row(tissue: Tissue, geo: measure.CellGeometry, terms, result: RelaxResult | None) -> dict:
+    area = geo.area
+    row = {
+        "step": tissue.step, "time": tissue.time,
+        "area_total": float(area.sum()), "volume": terms.volume,
+        "height": measure.height(tissue.vertices, geo.centroid, tissue),
+        "energy_elastic": terms.elastic, "energy_bending": terms.bending,
+        "energy_pressure": terms.pressure, "energy_total": terms.total,
+        "iterations": result.iterations if result else 0,
+        "evaluations": result.evaluations if result else 0,
+        "seconds": result.seconds if result else 0.0,
+        "grad_norm": result.grad_norm if result else float("nan"),
+        "status": result.status if result else "",
+        "n_cells": tissue.n_cells,
+        "area_primordium": _region_area(area, tissue.region, PRIMORDIUM),
+        "area_boundary": _region_area(area, tissue.region, BOUNDARY),
+        "area_meristem": _region_area(area, tissue.region, MERISTEM),
+        "min_wall": float(geo.min_wall.min()),
+        "min_fan_angle": float(geo.min_fan_angle.min()),
+    }
+    return {k: np.array([v]) for k, v in row.items()}
+
+
+def _save_checkpoint(path: Path, tissue: Tissue, rng: np.random.Generator, initial_area_total: float,
+                     last: RelaxResult | None) -> None:
+    io.write_npz(path, vertices=tissue.vertices, offsets=tissue.topology.offsets,
+                 indices=tissue.topology.indices, fixed=tissue.fixed, region=tissue.region,
+                 rest_shape=tissue.rest_shape, growth_rate=tissue.growth_rate,
+                 initial_area=tissue.initial_area, top_cell=tissue.top_cell, step=tissue.step,
+                 time=tissue.time, rng_state=json.dumps(rng.bit_generator.state),
+                 initial_area_total=initial_area_total,
+                 last=json.dumps(None if last is None else {
+                     "iterations": last.iterations, "evaluations": last.evaluations,
+                     "seconds": last.seconds, "grad_norm": last.grad_norm, "status": last.status,
+                     "converged": last.converged, "energy": last.energy}))
+
+
+def _load_checkpoint(path: Path):
+    z = np.load(path, allow_pickle=False)
+    topo = Topology(int(len(z["vertices"])), z["offsets"], z["indices"])
+    tissue = Tissue(z["vertices"], topo, z["fixed"], z["region"], z["rest_shape"], z["growth_rate"],
+                    z["initial_area"], int(z["top_cell"]), int(z["step"]), float(z["time"]))
+    rng = np.random.default_rng()
+    rng.bit_generator.state = json.loads(str(z["rng_state"]))
+    last = json.loads(str(z["last"]))
+    result = None if last is None else RelaxResult(tissue.vertices, **last)
+    return tissue, rng, float(z["initial_area_total"]), result
+
+
+def _progress(enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(unit="step", file=sys.stderr, dynamic_ncols=True)
+
+
+def simulate(scene: Scene, out: str | Path, resume: bool = False, progress: bool | None = None,
+             checkpoint_every: int = 20) -> Path:
+    """Run a scene into the folder ``out``.
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene (:func:`simulator.scene.load_scene`).
+    out : path
+        Run folder; created if needed. An existing complete run is refused unless it is
+        removed first; an interrupted one needs ``resume=True``.
+    resume : bool
+        Continue an interrupted run from its last checkpoint.
+    progress : bool, optional
+        Show a progress bar (default: only when stderr is a terminal).
+    checkpoint_every : int
+        Steps between flushes of the buffered rows and the checkpoint.
+
+    Returns
+    -------
+    Path
+        The run folder.
+    """
+    out = Path(out)
+    if progress is None:
+        progress = sys.stderr.isatty()
+    with io.RunLock(out):
+        status_file = out / "run.json"
+        parts = out / "parts"
+        ckpt = parts / "checkpoint.npz"
+        if status_file.exists():
+            st = json.loads(status_file.read_text())
+            if st.get("status") == "complete":
+                raise SimulationError(f"run folder {str(out)!r} already holds a complete run; remove it to rerun")
+            if not resume:
+                raise SimulationError(f"run folder {str(out)!r} holds an interrupted run "
+                                      f"(status {st.get('status')}); use --resume to continue it or remove it")
+            if json.loads(st["scene"]) != scene.data:
+                raise SimulationError(f"run folder {str(out)!r} was started with a different scene; cannot resume")
+        meta = io.metadata(scene)
+        status = {"status": "running", "scene": scene.to_json(), "version": __version__, "message": ""}
+        io.write_json(status_file, status)
+        try:
+            _loop(scene, out, meta, ckpt if (resume and ckpt.exists()) else None, progress, checkpoint_every)
+        except BaseException as e:  # record why, keep what was written, re-raise
+            status.update(status="failed", message=f"{type(e).__name__}: {e}")
+            io.write_json(status_file, status)
+            raise
+        status.update(status="complete")
+        io.write_json(status_file, status)
+    return out
+
+
+def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
+    model = model_from_scene(scene)
+    writer = io.PartWriter(out, meta)
+    every = scene["output"]["vertices_every"]
+    stop = scene["stop"]
+    if ckpt is not None:
+        tissue, rng, area0, result = _load_checkpoint(ckpt)
+        writer.drop_after(tissue.step - 1)
+    else:
+        rng = np.random.default_rng(scene.seed)
+        tissue = initial_tissue(scene)
+        result = relax(model.energy, tissue.topology, tissue.rest_shape, tissue.vertices, tissue.fixed, model.relax)
+        check_tissue(tissue, result, 0)
+        tissue = tissue.with_(vertices=result.vertices)
+        area = geometry._norm(geometry.vector_area(tissue.vertices, tissue.topology))
+        tissue = tissue.with_(initial_area=area)
+        area0 = float(area.sum())
+    target = stop["area_total"]
+    if stop["area_ratio"] is not None:
+        target = stop["area_ratio"] * area0
+    previous = None
+    bar = _progress(progress)
+    t_start = time.perf_counter()
+    while True:
+        geo = measure.cell_geometry(tissue.vertices, tissue.topology, model.energy.mixed_area)
+        terms = model.energy.evaluate(tissue.vertices, tissue.topology, tissue.rest_shape, grad=False)
+        kappa = noisy_rates(tissue.growth_rate, model.law.noise, rng)
+        gstep = grow(geo.shape_eigs, tissue.rest_shape, geo.area, kappa, model.law, model.dt)
+        trow = tissue_row(tissue, geo, terms, result)
+        writer.add("tissue", trow)
+        writer.add("cells", measure.cell_rows(tissue, geo, gstep))
+        A_T = float(trow["area_total"][0])
+        done = (target is not None and A_T >= target) or tissue.step >= stop["max_steps"]
+        if done or tissue.step % every == 0:
+            writer.add("vertices", {
+                "step": np.full(tissue.n_vertices, tissue.step, np.int64),
+                "vertex": np.arange(tissue.n_vertices, dtype=np.int64),
+                "x": tissue.vertices[:, 0], "y": tissue.vertices[:, 1], "z": tissue.vertices[:, 2],
+                "fixed": tissue.fixed})
+            topo = tissue.topology
+            writer.add("faces", {
+                "step": np.full(topo.n_fan, tissue.step, np.int64),
+                "cell": topo.fan_cell.astype(np.int64),
+                "corner": (np.arange(topo.n_fan) - topo.offsets[topo.fan_cell]).astype(np.int64),
+                "vertex": topo.fan_a.astype(np.int64)})
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix_str(f"A_T={A_T:.1f} h={float(trow['height'][0]):.3f} "
+                                f"s/step={(time.perf_counter() - t_start) / max(1, bar.n):.2f}")
+        if done:
+            break
+        tissue = tissue.with_(rest_shape=gstep.rest_shape)
+        if model.area_factor is not None:
+            tissue, _ = division.divide(tissue, model.area_factor)
+        X0 = tissue.vertices
+        if previous is not None and previous.shape == X0.shape:
+            X0 = X0 + (X0 - previous)  # secant predictor: the relaxed shape moves smoothly
+        previous = tissue.vertices
+        result = relax(model.energy, tissue.topology, tissue.rest_shape, X0, tissue.fixed, model.relax)
+        step = tissue.step + 1
+        try:
+            check_tissue(tissue, result, step)
+        except SimulationError:
+            writer.flush(step - 1)
+            raise
+        tissue = tissue.with_(vertices=result.vertices, step=step, time=step * model.dt)
+        if step % checkpoint_every == 0:
+            writer.flush(step - 1)
+            _save_checkpoint(writer.parts / "checkpoint.npz", tissue, rng, area0, result)
+    if bar is not None:
+        bar.close()
+    writer.flush(tissue.step)
+    writer.consolidate(out)

@@ -1,0 +1,225 @@
+"""Scenes: one YAML file per simulation, validated before any work starts.
+
+A scene is a nested mapping; every key has a default (see ``DEFAULTS``), so a scene file
+names only what it changes. :func:`load_scene` merges the file onto the defaults, checks
+it against ``SCHEMA`` (types, ranges, unknown keys) and against the lattice (the primordium
+must be a cell), and returns a frozen :class:`Scene`. Every problem is reported as one
+``SceneError`` naming the field and the allowed range.
+"""
+from __future__ import annotations
+
+import copy
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import jsonschema
+import yaml
+
+DEFAULTS: dict[str, Any] = {
+    "name": "default",
+    "seed": 1,
+    "lattice": {"rings": 10, "radius": None, "flat": False},
+    "primordium": {"axial": [-3, 4]},
+    "mechanics": {"mu": 1.0, "lam": 0.0, "mu_b": 0.1, "pressure": 0.0125875, "H0": 0.0,
+                  "mixed_area": "barycentric", "gap_smoothing": 1e-3},
+    "growth": {"kappa_s": 0.1, "kappa_f": 0.5, "eta": 8.0, "noise": 0.1, "dt": 1.0,
+               "driver": "strain", "stress": "authors"},
+    "division": {"enabled": False, "area_factor": 2.0},
+    "relax": {"method": "lbfgs", "gtol": 1e-6, "max_evaluations": 20000, "max_seconds": 120.0,
+              "vector_storage": 10, "restarts": 3, "xtol_abs": 1e-5, "initial_step": 1e-3},
+    "stop": {"area_total": 850.0, "area_ratio": None, "max_steps": 3000},
+    "output": {"vertices_every": 10},
+}
+
+_num = {"type": "number"}
+_pos = {"type": "number", "exclusiveMinimum": 0}
+_nonneg = {"type": "number", "minimum": 0}
+
+
+def _obj(props: dict, required=()):
+    return {"type": "object", "properties": props, "additionalProperties": False,
+            "required": list(required)}
+
+
+SCHEMA = _obj({
+    "name": {"type": "string", "minLength": 1, "pattern": r"^[A-Za-z0-9_.\-]+$"},
+    "seed": {"type": "integer", "minimum": 0, "maximum": 2**63 - 1},
+    "lattice": _obj({
+        "rings": {"type": "integer", "minimum": 2, "maximum": 200},
+        "radius": {"anyOf": [{"type": "null"}, _pos]},
+        "flat": {"type": "boolean"},
+    }),
+    "primordium": _obj({
+        "axial": {"type": "array", "items": {"type": "integer"}, "minItems": 2, "maxItems": 2},
+    }),
+    "mechanics": _obj({
+        "mu": _pos, "lam": _nonneg, "mu_b": _nonneg, "pressure": _nonneg, "H0": _num,
+        "mixed_area": {"enum": ["meyer", "barycentric"]},
+        "gap_smoothing": {"type": "number", "minimum": 0, "maximum": 1},
+    }),
+    "growth": _obj({
+        "kappa_s": _nonneg, "kappa_f": _nonneg,
+        "eta": {"type": "number", "minimum": 0, "maximum": 1000},
+        "noise": {"type": "number", "minimum": 0, "maximum": 1},
+        "dt": {"type": "number", "exclusiveMinimum": 0, "maximum": 100},
+        "driver": {"enum": ["strain", "deformation"]},
+        "stress": {"enum": ["authors", "paper"]},
+    }),
+    "division": _obj({
+        "enabled": {"type": "boolean"},
+        "area_factor": {"type": "number", "exclusiveMinimum": 1, "maximum": 100},
+    }),
+    "relax": _obj({
+        "method": {"enum": ["lbfgs", "tnewton", "sbplx"]},
+        "gtol": {"type": "number", "exclusiveMinimum": 0, "maximum": 1},
+        "max_evaluations": {"type": "integer", "minimum": 1, "maximum": 10**9},
+        "max_seconds": {"type": "number", "exclusiveMinimum": 0, "maximum": 1e6},
+        "vector_storage": {"type": "integer", "minimum": 1, "maximum": 1000},
+        "restarts": {"type": "integer", "minimum": 0, "maximum": 100},
+        "xtol_abs": _pos, "initial_step": _pos,
+    }),
+    "stop": _obj({
+        "area_total": {"anyOf": [{"type": "null"}, _pos]},
+        "area_ratio": {"anyOf": [{"type": "null"}, {"type": "number", "exclusiveMinimum": 1, "maximum": 1000}]},
+        "max_steps": {"type": "integer", "minimum": 0, "maximum": 10**7},
+    }),
+    "output": _obj({
+        "vertices_every": {"type": "integer", "minimum": 1, "maximum": 10**7},
+    }),
+})
+
+
+class SceneError(ValueError):
+    """An invalid scene; the message names the field and what is allowed."""
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A validated scene. ``data`` holds the complete nested mapping (defaults filled)."""
+
+    data: dict
+
+    def __getitem__(self, key):
+        return self.data[key]
+
+    @property
+    def name(self) -> str:
+        return self.data["name"]
+
+    @property
+    def seed(self) -> int:
+        return self.data["seed"]
+
+    def to_json(self) -> str:
+        return json.dumps(self.data, sort_keys=True)
+
+    def to_yaml(self) -> str:
+        return yaml.safe_dump(self.data, sort_keys=False)
+
+
+def _merge(base: dict, over: dict) -> dict:
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = _merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def _describe(err: jsonschema.ValidationError) -> str:
+    field = ".".join(str(p) for p in err.absolute_path) or "(top level)"
+    s = err.schema
+    v = err.instance
+    if err.validator == "additionalProperties":
+        allowed = sorted(s.get("properties", {}))
+        extra = sorted(set(v) - set(allowed)) if isinstance(v, dict) else []
+        where = f"'{field}'" if err.absolute_path else "the top level"
+        return f"unknown key(s) {extra} in {where}; allowed keys: {allowed}"
+    if err.validator in ("minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum", "type", "anyOf"):
+        lo = s.get("minimum", s.get("exclusiveMinimum"))
+        hi = s.get("maximum", s.get("exclusiveMaximum"))
+        kind = s.get("type", "value")
+        if err.validator == "anyOf":
+            kind = "null or a positive number"
+        lo_op = ">" if "exclusiveMinimum" in s else ">="
+        hi_op = "<" if "exclusiveMaximum" in s else "<="
+        rng = []
+        if lo is not None:
+            rng.append(f"{lo_op} {lo}")
+        if hi is not None:
+            rng.append(f"{hi_op} {hi}")
+        rng_txt = (" " + " and ".join(rng)) if rng else ""
+        return f"field '{field}' must be a {kind}{rng_txt}; got {v!r}"
+    if err.validator == "enum":
+        return f"field '{field}' must be one of {s['enum']}; got {v!r}"
+    return f"field '{field}': {err.message}"
+
+
+def _check_finite(d, path=""):
+    if isinstance(d, dict):
+        for k, v in d.items():
+            _check_finite(v, f"{path}.{k}" if path else str(k))
+    elif isinstance(d, list):
+        for i, v in enumerate(d):
+            _check_finite(v, f"{path}.{i}")
+    elif isinstance(d, float) and not math.isfinite(d):
+        raise SceneError(f"field '{path}' must be a finite number; got {d!r}")
+
+
+def validate(data: Any, source: str = "scene") -> Scene:
+    """Validate a mapping (partial scenes are completed with the defaults).
+
+    Raises
+    ------
+    SceneError
+        With one message naming the offending field and the allowed range.
+    """
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise SceneError(f"{source}: a scene must be a mapping of keys to values, got {type(data).__name__}")
+    merged = _merge(DEFAULTS, data)
+    try:
+        _check_finite(merged)
+    except SceneError as e:
+        raise SceneError(f"{source}: {e}") from None
+    validator = jsonschema.Draft202012Validator(SCHEMA)
+    errors = sorted(validator.iter_errors(merged), key=lambda e: (len(e.absolute_path), list(map(str, e.absolute_path))))
+    if errors:
+        raise SceneError(f"{source}: {_describe(errors[0])}")
+    _check_semantics(merged, source)
+    return Scene(merged)
+
+
+def _check_semantics(d: dict, source: str) -> None:
+    from .lattice import hex_distance
+
+    L = d["lattice"]["rings"]
+    q, r = d["primordium"]["axial"]
+    import numpy as np
+
+    if hex_distance(np.array([[q, r]]), (0, 0))[0] >= L:
+        raise SceneError(
+            f"{source}: field 'primordium.axial' {[q, r]} is not a cell of a lattice with {L} rings "
+            f"(allowed: hex distance from the centre (|q|+|r|+|q+r|)/2 <= {L - 1})")
+    n_cells = 3 * L * (L - 1) + 1
+    if n_cells > 200_000:
+        raise SceneError(f"{source}: field 'lattice.rings' = {L} gives {n_cells} cells; at most 200000 allowed")
+    if d["growth"]["kappa_f"] == 0 and d["growth"]["kappa_s"] == 0 and d["stop"]["max_steps"] > 0:
+        raise SceneError(f"{source}: fields 'growth.kappa_f' and 'growth.kappa_s' are both 0: nothing grows")
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Read and validate a scene YAML file."""
+    path = Path(path)
+    if not path.is_file():
+        raise SceneError(f"scene file {str(path)!r} does not exist")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as e:
+        raise SceneError(f"{path}: not valid YAML ({e.__class__.__name__}: {str(e).splitlines()[0]})") from None
+    return validate(data, str(path))
