@@ -56,7 +56,7 @@ def divide(tissue: Tissue, area_factor: float = 2.0) -> tuple[Tissue, int]:
     region = list(tissue.region)
     rate = list(tissue.growth_rate)
     init_area = list(tissue.initial_area)
-    parent_ratio = list(tissue.rest_shape.sum(axis=1) / sc.trace)
+    parent_ratio = list(np.einsum("cii->c", tissue.rest_tensor) / sc.trace)
     n_div = 0
     for c in dividing:
         poly = polys[c]
@@ -98,14 +98,15 @@ def divide(tissue: Tissue, area_factor: float = 2.0) -> tuple[Tissue, int]:
     Xn = np.asarray(verts)
     Cn, _ = geometry.centroids(Xn, new_topo)
     scn = geometry.shape_matrix(Xn, Cn, new_topo)
-    eig = np.stack([0.5 * (scn.trace + scn.gap), 0.5 * (scn.trace - scn.gap)], axis=1)
-    rest = tissue.rest_shape.copy()
     changed = np.zeros(new_topo.n_cells, bool)
     changed[dividing] = True
     changed[topo.n_cells:] = True
-    rest = np.concatenate([rest, np.zeros((new_topo.n_cells - topo.n_cells, 2))])
-    rest[changed] = eig[changed] * np.asarray(parent_ratio)[changed, None]
+    extra = new_topo.n_cells - topo.n_cells
+    rest = np.concatenate([tissue.rest_tensor, np.zeros((extra, 3, 3))])
+    rest_normal = np.concatenate([tissue.rest_normal, np.zeros((extra, 3))])
+    rest[changed] = scn.M[changed] * np.asarray(parent_ratio)[changed, None, None]
+    rest_normal[changed] = scn.normal[changed]
     out = tissue.with_(vertices=Xn, topology=new_topo, fixed=np.asarray(fixed, bool),
-                       region=np.asarray(region, np.int8), rest_shape=rest,
+                       region=np.asarray(region, np.int8), rest_tensor=rest, rest_normal=rest_normal,
                        growth_rate=np.asarray(rate, float), initial_area=np.asarray(init_area, float))
     return out, n_div

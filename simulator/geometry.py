@@ -159,8 +159,11 @@ def shape_matrix(X: np.ndarray, C: np.ndarray, topo: Topology) -> ShapeCache:
     return ShapeCache(Xa, Xb, ra, rb, N, area, n, a, T, S, P, M, tr, dev, gap)
 
 
-def shape_matrix_backward(gA, gt, gg, sc: ShapeCache, topo: Topology):
-    """Back-propagate gradients with respect to (area, trace, gap) of every cell.
+def shape_matrix_backward(gA, gt, gg, sc: ShapeCache, topo: Topology, gM_extra=None, gn_extra=None,
+                          ga_extra=None):
+    """Back-propagate gradients with respect to (area, trace, gap) of every cell, plus
+    optional direct gradients with respect to the tensor M, the unit normal and the doubled
+    signed fan-triangle areas ``a``.
 
     Returns
     -------
@@ -172,15 +175,21 @@ def shape_matrix_backward(gA, gt, gg, sc: ShapeCache, topo: Topology):
     safe_gap = np.where(sc.gap > 0, sc.gap, 1.0)
     gdev = (2.0 * gg / safe_gap)[:, None, None] * sc.dev
     gM = gdev + gt[:, None, None] * EYE3
+    if gM_extra is not None:
+        gM = gM + gM_extra
     gP = -0.5 * sc.trace[:, None, None] * gdev
     PgMP = sc.P @ gM @ sc.P
     gS = PgMP
     X1 = gM @ sc.P @ sc.S
     gP = gP + X1 + X1.transpose(0, 2, 1)
     gn = -2.0 * np.einsum("cij,cj->ci", gP, n)
+    if gn_extra is not None:
+        gn = gn + gn_extra
     # S = sum a T / 12
     gSf = gS[fc]
     ga = np.einsum("tij,tij->t", gSf, sc.T) / 12.0
+    if ga_extra is not None:
+        ga = ga + ga_extra
     gT = gSf * (sc.a / 12.0)[:, None, None]
     gra = 2.0 * np.einsum("tij,tj->ti", gT, sc.ra) + np.einsum("tij,tj->ti", gT, sc.rb)
     grb = 2.0 * np.einsum("tij,tj->ti", gT, sc.rb) + np.einsum("tij,tj->ti", gT, sc.ra)

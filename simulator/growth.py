@@ -99,3 +99,64 @@ def grow(shape_eigs: np.ndarray, rest_shape: np.ndarray, area: np.ndarray, kappa
     with np.errstate(divide="ignore", invalid="ignore"):
         stiff = np.where(np.abs(lockhart) > 0, (lockhart - raw) / lockhart, np.nan)
     return GrowthStep(rest_shape + dt * rate, rate, raw, strain, sigma, stiff, np.asarray(kappa, float))
+
+
+@dataclass(frozen=True)
+class TensorGrowthStep:
+    """A growth update with rest shapes attached to the material (tangent 3x3 tensors)."""
+
+    rest_tensor: np.ndarray     # (n, 3, 3) updated M0, in the cell's current plane
+    rate: np.ndarray            # (n, 3, 3) dM0/dt after the positive part
+    strain: np.ndarray          # (n, 3, 3)
+    stress: np.ndarray          # (n, 3, 3)
+    stiffness: np.ndarray       # (n, 2) E~ along the principal deformation directions
+    stiffness_axes: np.ndarray  # (n, 2, 3) those directions (larger deformation first)
+    kappa: np.ndarray
+
+
+def positive_part(T: np.ndarray) -> np.ndarray:
+    """``(T)_+``: symmetric tensors with their negative eigenvalues set to zero."""
+    w, v = np.linalg.eigh(T)
+    return np.einsum("cik,ck,cjk->cij", v, np.maximum(w, 0.0), v)
+
+
+def grow_tensor(M: np.ndarray, M0: np.ndarray, normal: np.ndarray, area: np.ndarray,
+                kappa: np.ndarray, law: GrowthLaw, dt: float = 1.0) -> TensorGrowthStep:
+    """One explicit growth update of material-frame rest shapes.
+
+    Parameters
+    ----------
+    M, M0 : ndarray (n, 3, 3)
+        Current shape and rest shape, both tangent to the cell's current plane.
+    normal : ndarray (n, 3)
+    area, kappa : ndarray (n,)
+    law : GrowthLaw
+    dt : float
+
+    Returns
+    -------
+    TensorGrowthStep
+    """
+    s = np.einsum("cii->c", M0)
+    diff = M - M0
+    strain = diff / s[:, None, None]
+    delta = strain if law.driver == "strain" else diff
+    P = np.eye(3) - np.einsum("ci,cj->cij", normal, normal)
+    if law.stress == "authors":
+        sigma = law.mu * area[:, None, None] * strain
+    else:
+        sigma = 2.0 * law.mu * strain + law.lam * np.einsum("cii->c", strain)[:, None, None] * P
+    D = sigma - 0.5 * np.einsum("cii->c", sigma)[:, None, None] * P
+    lockhart = kappa[:, None, None] * delta
+    raw = lockhart - 0.5 * law.eta * (D @ delta + delta @ D)
+    rate = positive_part(raw)
+    # principal deformation directions: the two in-plane eigenvectors of delta
+    shift = 1e3 * (np.abs(delta).max() + 1.0) if len(delta) else 0.0
+    w, v = np.linalg.eigh(delta + shift * np.einsum("ci,cj->cij", normal, normal))
+    axes = v[:, :, :2].transpose(0, 2, 1)[:, ::-1]
+    # order the two in-plane directions by deformation, larger first
+    lam_d = np.einsum("cki,cij,ckj->ck", axes, lockhart, axes)
+    lam_f = np.einsum("cki,cij,ckj->ck", axes, raw, axes)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        stiff = np.where(np.abs(lam_d) > 0, (lam_d - lam_f) / lam_d, np.nan)
+    return TensorGrowthStep(M0 + dt * rate, rate, strain, sigma, stiff, axes, np.asarray(kappa, float))

@@ -60,7 +60,7 @@ def flat_lattice(rings: int):
 
 
 def map_to_dome(points: np.ndarray, radius: float) -> np.ndarray:
-    """Azimuthal equidistant map of planar points onto a sphere, base lowered to z = 0."""
+    """Azimuthal equidistant map of planar points onto a sphere centred at the origin."""
     x, y = points[:, 0], points[:, 1]
     l = np.hypot(x, y)
     theta = l / radius
@@ -81,13 +81,17 @@ def regions(topo: Topology, axial: np.ndarray, primordium_axial, primordium_ring
     return reg
 
 
-def rest_shape_from_current(X: np.ndarray, topo: Topology, strain: float = 0.0) -> np.ndarray:
-    """Rest shape equal to the current shape matrix, ``M0 = (1 - strain) M``."""
+def rest_shape_from_current(X: np.ndarray, topo: Topology, strain: float = 0.0):
+    """Rest shapes equal to the current shape matrices, ``M0 = (1 - strain) M``.
+
+    Returns
+    -------
+    tensor : ndarray (n_cells, 3, 3)
+    normal : ndarray (n_cells, 3)
+    """
     C, _ = geometry.centroids(X, topo)
     sc = geometry.shape_matrix(X, C, topo)
-    major = 0.5 * (sc.trace + sc.gap)
-    minor = 0.5 * (sc.trace - sc.gap)
-    return (1.0 - strain) * np.stack([major, minor], axis=1)
+    return (1.0 - strain) * sc.M, sc.normal
 
 
 def build_dome(rings: int, primordium_axial=(0, 0), kappa_s: float = 0.1, kappa_f: float = 0.5,
@@ -128,7 +132,9 @@ def build_dome(rings: int, primordium_axial=(0, 0), kappa_s: float = 0.1, kappa_
         raise ValueError(f"primordium.axial {list(target)} is not a cell of a lattice with {rings} rings")
     reg = regions(topo, axial, target)
     rate = np.where(reg == PRIMORDIUM, kappa_f, kappa_s).astype(float)
-    rest = rest_shape_from_current(X, topo)
+    rest, rest_normal = rest_shape_from_current(X, topo)
     area = geometry._norm(geometry.vector_area(X, topo))
-    tissue = Tissue(X, topo, fixed, reg, rest, rate, area, int(matches[0]))
+    mirror = np.nonzero((axial[:, 0] == -target[0]) & (axial[:, 1] == -target[1]))[0]
+    control = int(mirror[0]) if len(mirror) and reg[mirror[0]] == MERISTEM else -1
+    tissue = Tissue(X, topo, fixed, reg, rest, rest_normal, rate, area, int(matches[0]), control_cell=control)
     return tissue, axial

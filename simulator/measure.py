@@ -49,10 +49,9 @@ def cell_geometry(X: np.ndarray, topo: Topology, mixed_area: str = "meyer") -> C
     return CellGeometry(C, sc.normal, sc.area, perim, eigs, axes, sc.M, H, K, min_wall, min_ang)
 
 
-def primordium_boundary_vertices(tissue: Tissue) -> np.ndarray:
-    """Indices of the vertices on the outline of the primordium."""
-    topo = tissue.topology
-    in_p = tissue.region[topo.fan_cell] == PRIMORDIUM
+def patch_outline(topo: Topology, in_patch: np.ndarray) -> np.ndarray:
+    """Indices of the vertices shared by a cell in the patch and a cell outside it."""
+    in_p = in_patch[topo.fan_cell]
     p_verts = np.zeros(topo.n_vertices, bool)
     o_verts = np.zeros(topo.n_vertices, bool)
     p_verts[topo.fan_a[in_p]] = True
@@ -60,10 +59,27 @@ def primordium_boundary_vertices(tissue: Tissue) -> np.ndarray:
     return np.nonzero(p_verts & o_verts)[0]
 
 
+def primordium_boundary_vertices(tissue: Tissue) -> np.ndarray:
+    """Indices of the vertices on the outline of the primordium."""
+    return patch_outline(tissue.topology, tissue.region == PRIMORDIUM)
+
+
 def height(X: np.ndarray, centroid: np.ndarray, tissue: Tissue) -> float:
     """Primordium height h (Eq. heightOfPrimordium)."""
     base = X[primordium_boundary_vertices(tissue)].mean(axis=0)
     return float(np.linalg.norm(centroid[tissue.top_cell] - base))
+
+
+def control_height(X: np.ndarray, centroid: np.ndarray, tissue: Tissue) -> float:
+    """The same height measured on the control patch (control cell and its neighbours)."""
+    if tissue.control_cell < 0:
+        return float("nan")
+    adj = tissue.topology.cell_adjacency()
+    patch = np.zeros(tissue.n_cells, bool)
+    patch[tissue.control_cell] = True
+    patch[adj[tissue.control_cell].indices] = True
+    base = X[patch_outline(tissue.topology, patch)].mean(axis=0)
+    return float(np.linalg.norm(centroid[tissue.control_cell] - base))
 
 
 def radial_frame(centroid: np.ndarray, normal: np.ndarray, top_cell: int):
@@ -85,18 +101,40 @@ def project(values: np.ndarray, axes: np.ndarray, direction: np.ndarray) -> np.n
     return values[:, 0] * c1 ** 2 + values[:, 1] * c2 ** 2
 
 
-def cell_rows(tissue: Tissue, geo: CellGeometry, growth_step=None) -> dict:
-    """Columns of ``cells.parquet`` for one step (one entry per cell)."""
+def tensor_along(T: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """``d^T T d`` for every cell."""
+    return np.einsum("ci,cij,cj->c", direction, T, direction)
+
+
+def current_rest_tensor(tissue: Tissue, geo: CellGeometry, frame: str, rest_eigs=None) -> np.ndarray:
+    """M0 in each cell's current plane: carried by the minimal rotation (material frame) or
+    rebuilt on M's current axes from the eigenvalues the relaxation used (coaxial)."""
+    if frame == "coaxial":
+        a = geo.axes
+        return (rest_eigs[:, 0, None, None] * np.einsum("ci,cj->cij", a[:, 0], a[:, 0])
+                + rest_eigs[:, 1, None, None] * np.einsum("ci,cj->cij", a[:, 1], a[:, 1]))
+    from .energy.elastic import transport
+
+    R = transport(tissue.rest_normal, geo.normal)
+    return R @ tissue.rest_tensor @ R.transpose(0, 2, 1)
+
+
+def cell_rows(tissue: Tissue, geo: CellGeometry, M0: np.ndarray, growth_step=None) -> dict:
+    """Columns of ``cells.parquet`` for one step (one entry per cell).
+
+    Parameters
+    ----------
+    tissue : Tissue
+    geo : CellGeometry
+        Geometry of the relaxed tissue.
+    M0 : ndarray (n, 3, 3)
+        Rest shapes in the cells' current planes (:func:`current_rest_tensor`).
+    growth_step : simulator.growth.TensorGrowthStep, optional
+    """
     n = tissue.n_cells
     r, o = radial_frame(geo.centroid, geo.normal, tissue.top_cell)
     ux, uy = geometry.intrinsic_frame(geo.normal)
-    rest = tissue.rest_shape
-    M0 = (rest[:, 0, None, None] * np.einsum("ci,cj->cij", geo.axes[:, 0], geo.axes[:, 0])
-          + rest[:, 1, None, None] * np.einsum("ci,cj->cij", geo.axes[:, 1], geo.axes[:, 1]))
-
-    def comp(T, a, b):
-        return np.einsum("ci,cij,cj->c", a, T, b)
-
+    m0_eigs, _ = geometry.principal_axes(M0, geo.normal)
     rows = {
         "step": np.full(n, tissue.step, dtype=np.int64),
         "time": np.full(n, tissue.time),
@@ -105,32 +143,40 @@ def cell_rows(tissue: Tissue, geo: CellGeometry, growth_step=None) -> dict:
         "area": geo.area,
         "perimeter": geo.perimeter,
         "roundness": geometry.roundness(geo.area, geo.perimeter),
-        "M_xx": comp(geo.M, ux, ux), "M_xy": comp(geo.M, ux, uy), "M_yy": comp(geo.M, uy, uy),
-        "M0_xx": comp(M0, ux, ux), "M0_xy": comp(M0, ux, uy), "M0_yy": comp(M0, uy, uy),
+        "M_xx": tensor_along(geo.M, ux), "M_xy": np.einsum("ci,cij,cj->c", ux, geo.M, uy),
+        "M_yy": tensor_along(geo.M, uy),
+        "M0_xx": tensor_along(M0, ux), "M0_xy": np.einsum("ci,cij,cj->c", ux, M0, uy),
+        "M0_yy": tensor_along(M0, uy),
         "M_major": geo.shape_eigs[:, 0], "M_minor": geo.shape_eigs[:, 1],
-        "M0_major": rest[:, 0], "M0_minor": rest[:, 1],
+        "M0_major": m0_eigs[:, 0], "M0_minor": m0_eigs[:, 1],
+        "M_axis_x": geo.axes[:, 0, 0], "M_axis_y": geo.axes[:, 0, 1], "M_axis_z": geo.axes[:, 0, 2],
         "centroid_x": geo.centroid[:, 0], "centroid_y": geo.centroid[:, 1], "centroid_z": geo.centroid[:, 2],
+        "normal_x": geo.normal[:, 0], "normal_y": geo.normal[:, 1], "normal_z": geo.normal[:, 2],
         "mean_curvature": geo.mean_curvature,
         "gaussian_curvature": geo.gaussian_curvature,
         "min_wall": geo.min_wall,
     }
     if growth_step is not None:
         g = growth_step
-        s = rest.sum(axis=1)
+        s = np.einsum("cii->c", M0)
+        sig_vals, sig_axes = geometry.principal_axes(g.stress, geo.normal)
+        stiff = np.nan_to_num(g.stiffness)
+        E_tensor = (stiff[:, 0, None, None] * np.einsum("ci,cj->cij", g.stiffness_axes[:, 0], g.stiffness_axes[:, 0])
+                    + stiff[:, 1, None, None] * np.einsum("ci,cj->cij", g.stiffness_axes[:, 1], g.stiffness_axes[:, 1]))
+        rate_vals, _ = geometry.principal_axes(g.rate, geo.normal)
         rows.update({
             "kappa": g.kappa,
-            "stress_major": g.stress[:, 0], "stress_minor": g.stress[:, 1],
-            "stress_radial": project(g.stress, geo.axes, r),
-            "stress_orthoradial": project(g.stress, geo.axes, o),
-            "stress_anisotropy": np.abs(g.stress[:, 0] - g.stress[:, 1]),
-            "growth_major": g.rate[:, 0] / s, "growth_minor": g.rate[:, 1] / s,
-            "growth_radial": project(g.rate, geo.axes, r) / s,
-            "growth_orthoradial": project(g.rate, geo.axes, o) / s,
+            "stress_major": sig_vals[:, 0], "stress_minor": sig_vals[:, 1],
+            "stress_axis_x": sig_axes[:, 0, 0], "stress_axis_y": sig_axes[:, 0, 1],
+            "stress_axis_z": sig_axes[:, 0, 2],
+            "stress_radial": tensor_along(g.stress, r),
+            "stress_orthoradial": tensor_along(g.stress, o),
+            "stress_anisotropy": sig_vals[:, 0] - sig_vals[:, 1],
+            "growth_major": rate_vals[:, 0] / s, "growth_minor": rate_vals[:, 1] / s,
+            "growth_radial": tensor_along(g.rate, r) / s,
+            "growth_orthoradial": tensor_along(g.rate, o) / s,
             "stiffness_major": g.stiffness[:, 0], "stiffness_minor": g.stiffness[:, 1],
-            "stiffness_radial": project(np.nan_to_num(g.stiffness), geo.axes, r),
-            "stiffness_orthoradial": project(np.nan_to_num(g.stiffness), geo.axes, o),
+            "stiffness_radial": tensor_along(E_tensor, r),
+            "stiffness_orthoradial": tensor_along(E_tensor, o),
         })
-        rows["principal_axis_x"] = geo.axes[:, 0, 0]
-        rows["principal_axis_y"] = geo.axes[:, 0, 1]
-        rows["principal_axis_z"] = geo.axes[:, 0, 2]
     return rows

@@ -45,7 +45,7 @@ class RelaxSettings:
     """
 
     method: str = "lbfgs"
-    gtol: float = 1e-6
+    gtol: float = 1e-5
     max_evaluations: int = 20000
     max_seconds: float = 120.0
     vector_storage: int = 10
@@ -88,6 +88,12 @@ class _Objective:
         terms = self.model.evaluate(self.X, self.topo, self.rest, grad=True)
         f = terms.total
         g = terms.grad[self.free].ravel()
+        if f == np.inf and np.all(np.isfinite(g)):
+            # a barrier was crossed (a fan triangle degenerated): reject the trial point so
+            # that the line search backtracks
+            if grad.size:
+                grad[:] = 0.0
+            return 1e30
         if not np.isfinite(f) or not np.all(np.isfinite(g)):
             self.nonfinite = True
             self.opt.force_stop()

@@ -21,7 +21,7 @@ import numpy as np
 
 from . import __version__, division, geometry, io, lattice, measure
 from .energy import EnergyModel
-from .growth import GrowthLaw, grow, noisy_rates
+from .growth import GrowthLaw, grow_tensor, noisy_rates
 from .relax import RelaxResult, RelaxSettings, relax
 from .scene import Scene
 from .tissue import BOUNDARY, MERISTEM, PRIMORDIUM, Tissue, Topology
@@ -34,6 +34,7 @@ class SimulationError(RuntimeError):
 @dataclass(frozen=True)
 class Model:
     energy: EnergyModel
+    rest_frame: str
     law: GrowthLaw
     relax: RelaxSettings
     dt: float
@@ -43,12 +44,13 @@ class Model:
 def model_from_scene(scene: Scene) -> Model:
     """The energy, growth law and relaxation settings a scene asks for."""
     mech = dict(scene["mechanics"])
+    frame = mech.pop("rest_frame")
     g = scene["growth"]
     energy = EnergyModel(**mech)
     law = GrowthLaw(eta=g["eta"], noise=g["noise"], driver=g["driver"], stress=g["stress"],
                     mu=mech["mu"], lam=mech["lam"])
     div = scene["division"]
-    return Model(energy, law, RelaxSettings(**scene["relax"]), float(g["dt"]),
+    return Model(energy, frame, law, RelaxSettings(**scene["relax"]), float(g["dt"]),
                  div["area_factor"] if div["enabled"] else None)
 
 
@@ -108,6 +110,7 @@ def tissue_row(tissue: Tissue, geo: measure.CellGeometry, terms, result: RelaxRe
         "step": tissue.step, "time": tissue.time,
         "area_total": float(area.sum()), "volume": terms.volume,
         "height": measure.height(tissue.vertices, geo.centroid, tissue),
+        "height_control": measure.control_height(tissue.vertices, geo.centroid, tissue),
         "energy_elastic": terms.elastic, "energy_bending": terms.bending,
         "energy_pressure": terms.pressure, "energy_total": terms.total,
         "iterations": result.iterations if result else 0,
@@ -126,12 +129,15 @@ def tissue_row(tissue: Tissue, geo: measure.CellGeometry, terms, result: RelaxRe
 
 
 def _save_checkpoint(path: Path, tissue: Tissue, rng: np.random.Generator, initial_area_total: float,
-                     last: RelaxResult | None) -> None:
-    io.write_npz(path, vertices=tissue.vertices, offsets=tissue.topology.offsets,
+                     last: RelaxResult | None, rest) -> None:
+    # the coaxial frame relaxes with eigenvalues fixed on the pre-relaxation axes: keep them
+    rest_eigs = rest if isinstance(rest, np.ndarray) else np.zeros((0, 2))
+    io.write_npz(path, rest_eigs=rest_eigs, vertices=tissue.vertices, offsets=tissue.topology.offsets,
                  indices=tissue.topology.indices, fixed=tissue.fixed, region=tissue.region,
-                 rest_shape=tissue.rest_shape, growth_rate=tissue.growth_rate,
+                 rest_tensor=tissue.rest_tensor, rest_normal=tissue.rest_normal,
+                 growth_rate=tissue.growth_rate,
                  initial_area=tissue.initial_area, top_cell=tissue.top_cell, step=tissue.step,
-                 time=tissue.time, rng_state=json.dumps(rng.bit_generator.state),
+                 time=tissue.time, control_cell=tissue.control_cell, rng_state=json.dumps(rng.bit_generator.state),
                  initial_area_total=initial_area_total,
                  last=json.dumps(None if last is None else {
                      "iterations": last.iterations, "evaluations": last.evaluations,
@@ -142,13 +148,16 @@ def _save_checkpoint(path: Path, tissue: Tissue, rng: np.random.Generator, initi
 def _load_checkpoint(path: Path):
     z = np.load(path, allow_pickle=False)
     topo = Topology(int(len(z["vertices"])), z["offsets"], z["indices"])
-    tissue = Tissue(z["vertices"], topo, z["fixed"], z["region"], z["rest_shape"], z["growth_rate"],
-                    z["initial_area"], int(z["top_cell"]), int(z["step"]), float(z["time"]))
+    tissue = Tissue(z["vertices"], topo, z["fixed"], z["region"], z["rest_tensor"], z["rest_normal"],
+                    z["growth_rate"],
+                    z["initial_area"], int(z["top_cell"]), int(z["step"]), float(z["time"]),
+                    int(z["control_cell"]))
     rng = np.random.default_rng()
     rng.bit_generator.state = json.loads(str(z["rng_state"]))
     last = json.loads(str(z["last"]))
     result = None if last is None else RelaxResult(tissue.vertices, **last)
-    return tissue, rng, float(z["initial_area_total"]), result
+    rest = z["rest_eigs"] if len(z["rest_eigs"]) else None
+    return tissue, rng, float(z["initial_area_total"]), result, rest
 
 
 def _progress(enabled: bool):
@@ -218,12 +227,15 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
     every = scene["output"]["vertices_every"]
     stop = scene["stop"]
     if ckpt is not None:
-        tissue, rng, area0, result = _load_checkpoint(ckpt)
+        tissue, rng, area0, result, rest = _load_checkpoint(ckpt)
+        if rest is None:
+            rest = tissue.rest_for(model.rest_frame)
         writer.drop_after(tissue.step - 1)
     else:
         rng = np.random.default_rng(scene.seed)
         tissue = initial_tissue(scene)
-        result = relax(model.energy, tissue.topology, tissue.rest_shape, tissue.vertices, tissue.fixed, model.relax)
+        rest = tissue.rest_for(model.rest_frame)
+        result = relax(model.energy, tissue.topology, rest, tissue.vertices, tissue.fixed, model.relax)
         check_tissue(tissue, result, 0)
         tissue = tissue.with_(vertices=result.vertices)
         area = geometry._norm(geometry.vector_area(tissue.vertices, tissue.topology))
@@ -237,12 +249,13 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
     t_start = time.perf_counter()
     while True:
         geo = measure.cell_geometry(tissue.vertices, tissue.topology, model.energy.mixed_area)
-        terms = model.energy.evaluate(tissue.vertices, tissue.topology, tissue.rest_shape, grad=False)
+        terms = model.energy.evaluate(tissue.vertices, tissue.topology, rest, grad=False)
+        M0 = measure.current_rest_tensor(tissue, geo, model.rest_frame, rest)
         kappa = noisy_rates(tissue.growth_rate, model.law.noise, rng)
-        gstep = grow(geo.shape_eigs, tissue.rest_shape, geo.area, kappa, model.law, model.dt)
+        gstep = grow_tensor(geo.M, M0, geo.normal, geo.area, kappa, model.law, model.dt)
         trow = tissue_row(tissue, geo, terms, result)
         writer.add("tissue", trow)
-        writer.add("cells", measure.cell_rows(tissue, geo, gstep))
+        writer.add("cells", measure.cell_rows(tissue, geo, M0, gstep))
         A_T = float(trow["area_total"][0])
         done = (target is not None and A_T >= target) or tissue.step >= stop["max_steps"]
         if done or tissue.step % every == 0:
@@ -263,14 +276,15 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
                                 f"s/step={(time.perf_counter() - t_start) / max(1, bar.n):.2f}")
         if done:
             break
-        tissue = tissue.with_(rest_shape=gstep.rest_shape)
+        tissue = tissue.with_(rest_tensor=gstep.rest_tensor, rest_normal=geo.normal)
         if model.area_factor is not None:
             tissue, _ = division.divide(tissue, model.area_factor)
         X0 = tissue.vertices
         if previous is not None and previous.shape == X0.shape:
             X0 = X0 + (X0 - previous)  # secant predictor: the relaxed shape moves smoothly
         previous = tissue.vertices
-        result = relax(model.energy, tissue.topology, tissue.rest_shape, X0, tissue.fixed, model.relax)
+        rest = tissue.rest_for(model.rest_frame)
+        result = relax(model.energy, tissue.topology, rest, X0, tissue.fixed, model.relax)
         step = tissue.step + 1
         try:
             check_tissue(tissue, result, step)
@@ -280,7 +294,7 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         tissue = tissue.with_(vertices=result.vertices, step=step, time=step * model.dt)
         if step % checkpoint_every == 0:
             writer.flush(step - 1)
-            _save_checkpoint(writer.parts / "checkpoint.npz", tissue, rng, area0, result)
+            _save_checkpoint(writer.parts / "checkpoint.npz", tissue, rng, area0, result, rest)
     if bar is not None:
         bar.close()
     writer.flush(tissue.step)

@@ -24,7 +24,8 @@ DEFAULTS: dict[str, Any] = {
     "lattice": {"rings": 10, "radius": None, "flat": False},
     "primordium": {"axial": [-3, 4]},
     "mechanics": {"mu": 1.0, "lam": 0.0, "mu_b": 0.1, "pressure": 0.0125875, "H0": 0.0,
-                  "mixed_area": "barycentric", "gap_smoothing": 1e-3},
+                  "mixed_area": "barycentric", "gap_smoothing": 1e-3,
+                  "rest_frame": "coaxial", "barrier_min": 0.1, "barrier_stiffness": 0.01},
     "growth": {"kappa_s": 0.1, "kappa_f": 0.5, "eta": 8.0, "noise": 0.1, "dt": 1.0,
                "driver": "strain", "stress": "authors"},
     "division": {"enabled": False, "area_factor": 2.0},
@@ -59,6 +60,9 @@ SCHEMA = _obj({
         "mu": _pos, "lam": _nonneg, "mu_b": _nonneg, "pressure": _nonneg, "H0": _num,
         "mixed_area": {"enum": ["meyer", "barycentric"]},
         "gap_smoothing": {"type": "number", "minimum": 0, "maximum": 1},
+        "rest_frame": {"enum": ["material", "coaxial"]},
+        "barrier_min": {"type": "number", "exclusiveMinimum": 0, "maximum": 1},
+        "barrier_stiffness": _nonneg,
     }),
     "growth": _obj({
         "kappa_s": _nonneg, "kappa_f": _nonneg,
@@ -130,13 +134,24 @@ def _merge(base: dict, over: dict) -> dict:
     return out
 
 
+def _range_text(kind: str, s: dict) -> str:
+    lo = s.get("minimum", s.get("exclusiveMinimum"))
+    hi = s.get("maximum", s.get("exclusiveMaximum"))
+    parts = []
+    if lo is not None:
+        parts.append(f"{'>' if 'exclusiveMinimum' in s else '>='} {lo}")
+    if hi is not None:
+        parts.append(f"{'<' if 'exclusiveMaximum' in s else '<='} {hi}")
+    return kind + ((" " + " and ".join(parts)) if parts else "")
+
+
 def _describe(err: jsonschema.ValidationError) -> str:
     field = ".".join(str(p) for p in err.absolute_path) or "(top level)"
     s = err.schema
     v = err.instance
     if err.validator == "additionalProperties":
         allowed = sorted(s.get("properties", {}))
-        extra = sorted(set(v) - set(allowed)) if isinstance(v, dict) else []
+        extra = sorted(map(str, set(v) - set(allowed))) if isinstance(v, dict) else []
         where = f"'{field}'" if err.absolute_path else "the top level"
         return f"unknown key(s) {extra} in {where}; allowed keys: {allowed}"
     if err.validator in ("minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum", "type", "anyOf"):
@@ -144,7 +159,8 @@ def _describe(err: jsonschema.ValidationError) -> str:
         hi = s.get("maximum", s.get("exclusiveMaximum"))
         kind = s.get("type", "value")
         if err.validator == "anyOf":
-            kind = "null or a positive number"
+            num = next((o for o in s["anyOf"] if o.get("type") == "number"), {})
+            return f"field '{field}' must be null or {_range_text('a number', num)}; got {v!r}"
         lo_op = ">" if "exclusiveMinimum" in s else ">="
         hi_op = "<" if "exclusiveMaximum" in s else "<="
         rng = []
@@ -187,7 +203,11 @@ def validate(data: Any, source: str = "scene") -> Scene:
         _check_finite(merged)
     except SceneError as e:
         raise SceneError(f"{source}: {e}") from None
-    validator = jsonschema.Draft202012Validator(SCHEMA)
+    # JSON Schema counts 3.0 as an integer; we want a real int where the code needs one
+    checker = jsonschema.Draft202012Validator.TYPE_CHECKER.redefine(
+        "integer", lambda _, x: isinstance(x, int) and not isinstance(x, bool))
+    Validator = jsonschema.validators.extend(jsonschema.Draft202012Validator, type_checker=checker)
+    validator = Validator(SCHEMA)
     errors = sorted(validator.iter_errors(merged), key=lambda e: (len(e.absolute_path), list(map(str, e.absolute_path))))
     if errors:
         raise SceneError(f"{source}: {_describe(errors[0])}")
@@ -206,9 +226,6 @@ def _check_semantics(d: dict, source: str) -> None:
         raise SceneError(
             f"{source}: field 'primordium.axial' {[q, r]} is not a cell of a lattice with {L} rings "
             f"(allowed: hex distance from the centre (|q|+|r|+|q+r|)/2 <= {L - 1})")
-    n_cells = 3 * L * (L - 1) + 1
-    if n_cells > 200_000:
-        raise SceneError(f"{source}: field 'lattice.rings' = {L} gives {n_cells} cells; at most 200000 allowed")
     if d["growth"]["kappa_f"] == 0 and d["growth"]["kappa_s"] == 0 and d["stop"]["max_steps"] > 0:
         raise SceneError(f"{source}: fields 'growth.kappa_f' and 'growth.kappa_s' are both 0: nothing grows")
 

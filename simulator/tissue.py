@@ -9,6 +9,7 @@ rebuilds these arrays once; nothing loops over cells per energy evaluation.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 
 import numpy as np
 
@@ -82,8 +83,9 @@ class Topology:
         """Sum per-fan-triangle values (first axis) into per-cell values."""
         return np.add.reduceat(values, self.offsets[:-1], axis=0)
 
-    def edges(self) -> np.ndarray:
-        """Unique undirected edges as an (n_edges, 2) array with sorted rows."""
+    @cached_property
+    def edge_list(self) -> np.ndarray:
+        """Unique undirected edges (walls) as an (n_edges, 2) array with sorted rows."""
         e = np.sort(np.stack([self.fan_a, self.fan_b], axis=1), axis=1)
         return np.unique(e, axis=0)
 
@@ -123,9 +125,10 @@ class Tissue:
         Vertices held in place (the base ring).
     region : ndarray of int8 (n_cells,)
         ``MERISTEM``, ``BOUNDARY`` or ``PRIMORDIUM``.
-    rest_shape : ndarray (n_cells, 2)
-        Eigenvalues of the rest shape M0 along the major and minor principal axes of the
-        current shape matrix M (M0 is kept coaxial with M, the authors' convention).
+    rest_tensor : ndarray (n_cells, 3, 3)
+        Rest shape M0 as a tangent tensor of the plane with normal ``rest_normal`` (the
+        cell's plane when it last grew), in world coordinates: no in-plane basis.
+    rest_normal : ndarray (n_cells, 3)
     growth_rate : ndarray (n_cells,)
         Input Lockhart rate kappa of every cell (kappa_f or kappa_s).
     initial_area : ndarray (n_cells,)
@@ -133,18 +136,24 @@ class Tissue:
     top_cell : int
         The primordium cell whose centroid defines the top for the height h.
     step, time : int, float
+    control_cell : int
+        Centre of a same-sized non-primordium patch (the primordium mirrored through the
+        summit), whose height is the non-primordial reference of
+        fig:primiordia-nonprimiordia-ChangeComparision; -1 if none.
     """
 
     vertices: np.ndarray
     topology: Topology
     fixed: np.ndarray
     region: np.ndarray
-    rest_shape: np.ndarray
+    rest_tensor: np.ndarray
+    rest_normal: np.ndarray
     growth_rate: np.ndarray
     initial_area: np.ndarray
     top_cell: int
     step: int = 0
     time: float = 0.0
+    control_cell: int = -1
 
     @property
     def n_cells(self) -> int:
@@ -156,3 +165,28 @@ class Tissue:
 
     def with_(self, **changes) -> "Tissue":
         return replace(self, **changes)
+
+    def rest_for(self, frame: str):
+        """The rest shapes in the form the energy takes for ``frame``.
+
+        ``"material"``: a :class:`~simulator.energy.RestShape` (tensor, normal);
+        ``"coaxial"``: the eigenvalues along M's current major and minor axes (n, 2).
+        """
+        if frame == "material":
+            from .energy import RestShape
+
+            return RestShape(self.rest_tensor, self.rest_normal)
+        return self.rest_shape
+
+    @property
+    def rest_shape(self) -> np.ndarray:
+        """Rest-shape eigenvalues along the current M's major and minor axes, (n_cells, 2)."""
+        from . import geometry
+        from .energy.elastic import transport
+
+        C, _ = geometry.centroids(self.vertices, self.topology)
+        sc = geometry.shape_matrix(self.vertices, C, self.topology)
+        _, axes = geometry.principal_axes(sc.M, sc.normal)
+        R = transport(self.rest_normal, sc.normal)
+        M0 = R @ self.rest_tensor @ R.transpose(0, 2, 1)
+        return np.einsum("cki,cij,ckj->ck", axes, M0, axes)

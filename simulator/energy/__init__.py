@@ -6,13 +6,21 @@ computes the terms it needs (``mu_b = 0`` skips the fan triangulation entirely,
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 
 from .. import geometry
 from ..tissue import Topology
-from . import bending, elastic, pressure
+from . import barrier, bending, elastic, pressure
+
+
+class RestShape(NamedTuple):
+    """Rest shapes attached to the material: tangent tensors and the normals of their planes."""
+
+    tensor: np.ndarray   # (n_cells, 3, 3)
+    normal: np.ndarray   # (n_cells, 3)
 
 
 @dataclass(frozen=True)
@@ -23,10 +31,11 @@ class EnergyTerms:
     volume: float
     cell_elastic: np.ndarray
     grad: np.ndarray | None
+    barrier: float = 0.0
 
     @property
     def total(self) -> float:
-        return self.elastic + self.bending + self.pressure
+        return self.elastic + self.bending + self.pressure + self.barrier
 
 
 @dataclass(frozen=True)
@@ -48,6 +57,12 @@ class EnergyModel:
     mixed_area : {"meyer", "barycentric"}
     gap_smoothing : float
         0 for the authors' exact co-rotating elastic term; > 0 smooths its cone.
+    barrier_min, barrier_stiffness : float
+        Optional convexity barrier on the fan triangles (:mod:`simulator.energy.barrier`);
+        ``barrier_stiffness = 0`` switches it off.
+    backend : {"numba", "numpy"}
+        "numba" runs the fused compiled kernel of :mod:`simulator.energy.kernel`; "numpy"
+        the vectorised reference below (also used for non-scalar parameters).
     """
 
     mu: float = 1.0
@@ -57,18 +72,49 @@ class EnergyModel:
     H0: float = 0.0
     mixed_area: str = "meyer"
     gap_smoothing: float = 0.0
+    backend: str = "numba"
+    barrier_min: float = 0.1
+    barrier_stiffness: float = 0.0
 
-    def evaluate(self, X: np.ndarray, topo: Topology, rest_shape: np.ndarray, grad: bool = True) -> EnergyTerms:
-        """Energy terms at vertex positions ``X`` (n_vertices, 3) and, if asked, dU/dX."""
+    def __post_init__(self):
+        if self.backend not in ("numba", "numpy"):
+            raise ValueError(f"backend must be 'numba' or 'numpy', got {self.backend!r}")
+
+    def evaluate(self, X: np.ndarray, topo: Topology, rest_shape, grad: bool = True) -> EnergyTerms:
+        """Energy terms at vertex positions ``X`` (n_vertices, 3) and, if asked, dU/dX.
+
+        ``rest_shape`` is either the coaxial eigenvalues (n_cells, 2) or a
+        :class:`RestShape` attached to the material.
+        """
+        if self.backend == "numba" and not isinstance(rest_shape, RestShape) and self.barrier_stiffness == 0 and all(
+                np.ndim(p) == 0 for p in (self.mu, self.lam, self.mu_b, self.pressure, self.H0, self.gap_smoothing)):
+            from . import kernel
+
+            return EnergyTerms(*kernel.evaluate(self, X, topo, rest_shape, grad))
+        return self._evaluate_numpy(X, topo, rest_shape, grad)
+
+    def _evaluate_numpy(self, X: np.ndarray, topo: Topology, rest_shape: np.ndarray, grad: bool = True) -> EnergyTerms:
+        """The vectorised NumPy reference of :meth:`evaluate`."""
         C, ccache = geometry.centroids(X, topo)
         sc = geometry.shape_matrix(X, C, topo)
-        e_cell, dA, dt, dg = elastic.value_and_grad(sc.area, sc.trace, sc.gap, rest_shape,
-                                                    self.mu, self.lam, self.gap_smoothing)
+        gM = gn = None
+        if isinstance(rest_shape, RestShape):
+            e_cell, dA, dt, gM, gn = elastic.material_value_and_grad(
+                sc.M, sc.area, sc.trace, sc.normal, rest_shape.tensor, rest_shape.normal, self.mu, self.lam)
+            dg = np.zeros_like(dA)
+        else:
+            e_cell, dA, dt, dg = elastic.value_and_grad(sc.area, sc.trace, sc.gap, rest_shape,
+                                                        self.mu, self.lam, self.gap_smoothing)
         E_el = float(e_cell.sum())
+        E_bar, ga = 0.0, None
+        if self.barrier_stiffness > 0:
+            E_bar, ga, gA_bar = barrier.value_and_grad(sc.a, sc.area, topo.sides, topo.fan_cell,
+                                                       self.barrier_min, self.barrier_stiffness)
+            dA = dA + gA_bar
         E_b = 0.0
         E_p, V = 0.0, 0.0
         if grad:
-            gX, gC = geometry.shape_matrix_backward(dA, dt, dg, sc, topo)
+            gX, gC = geometry.shape_matrix_backward(dA, dt, dg, sc, topo, gM, gn, ga)
         if self.mu_b != 0:
             fc = geometry.fan_triangles(X, C, topo, self.mixed_area)
             E_b, glap, garea = bending.value_and_grad(fc.lap, fc.area_node, self.mu_b, self.H0)
@@ -86,7 +132,7 @@ class EnergyModel:
         G = None
         if grad:
             G = gX + geometry.centroids_backward(gC, ccache, topo)
-        return EnergyTerms(E_el, E_b, E_p, V, e_cell, G)
+        return EnergyTerms(E_el, E_b, E_p, V, e_cell, G, E_bar)
 
 
 def assemble(mechanics) -> EnergyModel:
