@@ -66,6 +66,23 @@ def write_table(path: Path, columns: dict | pa.Table, meta: dict[bytes, bytes] |
     _atomic_write(path, lambda tmp: pq.write_table(table, tmp, compression="zstd"))
 
 
+def write_frame(path: Path, frame, meta: dict[bytes, bytes] | None = None) -> None:
+    """Write a pandas DataFrame as Parquet, atomically."""
+    write_table(path, pa.Table.from_pandas(frame, preserve_index=False), meta)
+
+
+def write_csv(path: Path, frame, **kw) -> None:
+    """Write a pandas DataFrame as CSV, atomically (floats with 10 significant digits)."""
+    _atomic_write(path, lambda tmp: frame.to_csv(tmp, index=False, float_format="%.10g", **kw))
+
+
+def write_text(path: Path, text: str) -> None:
+    def w(tmp):
+        with open(tmp, "w") as f:
+            f.write(text)
+    _atomic_write(path, w)
+
+
 def write_json(path: Path, data: dict) -> None:
     def w(tmp):
         with open(tmp, "w") as f:

@@ -129,10 +129,11 @@ def tissue_row(tissue: Tissue, geo: measure.CellGeometry, terms, result: RelaxRe
 
 
 def _save_checkpoint(path: Path, tissue: Tissue, rng: np.random.Generator, initial_area_total: float,
-                     last: RelaxResult | None, rest) -> None:
+                     last: RelaxResult | None, rest, previous) -> None:
     # the coaxial frame relaxes with eigenvalues fixed on the pre-relaxation axes: keep them
     rest_eigs = rest if isinstance(rest, np.ndarray) else np.zeros((0, 2))
-    io.write_npz(path, rest_eigs=rest_eigs, vertices=tissue.vertices, offsets=tissue.topology.offsets,
+    previous = previous if previous is not None else np.zeros((0, 3))
+    io.write_npz(path, rest_eigs=rest_eigs, previous=previous, vertices=tissue.vertices, offsets=tissue.topology.offsets,
                  indices=tissue.topology.indices, fixed=tissue.fixed, region=tissue.region,
                  rest_tensor=tissue.rest_tensor, rest_normal=tissue.rest_normal,
                  growth_rate=tissue.growth_rate,
@@ -157,7 +158,24 @@ def _load_checkpoint(path: Path):
     last = json.loads(str(z["last"]))
     result = None if last is None else RelaxResult(tissue.vertices, **last)
     rest = z["rest_eigs"] if len(z["rest_eigs"]) else None
-    return tissue, rng, float(z["initial_area_total"]), result, rest
+    previous = z["previous"] if len(z["previous"]) else None
+    return tissue, rng, float(z["initial_area_total"]), result, rest, previous
+
+
+def _record_shape(writer: io.PartWriter, tissue: Tissue) -> None:
+    """Queue the vertex positions and cell polygons of this step."""
+    topo = tissue.topology
+    writer.add("vertices", {
+        "step": np.full(tissue.n_vertices, tissue.step, np.int64),
+        "vertex": np.arange(tissue.n_vertices, dtype=np.int64),
+        "x": tissue.vertices[:, 0], "y": tissue.vertices[:, 1], "z": tissue.vertices[:, 2],
+        "fixed": tissue.fixed})
+    writer.add("faces", {
+        "step": np.full(topo.n_fan, tissue.step, np.int64),
+        "cell": topo.fan_cell.astype(np.int64),
+        "corner": (np.arange(topo.n_fan) - topo.offsets[topo.fan_cell]).astype(np.int64),
+        "vertex": topo.fan_a.astype(np.int64),
+        "region": tissue.region[topo.fan_cell].astype(np.int8)})
 
 
 def _progress(enabled: bool):
@@ -169,7 +187,7 @@ def _progress(enabled: bool):
 
 
 def simulate(scene: Scene, out: str | Path, resume: bool = False, progress: bool | None = None,
-             checkpoint_every: int = 20) -> Path:
+             checkpoint_every: int = 20, keep_partial: bool = False) -> Path:
     """Run a scene into the folder ``out``.
 
     Parameters
@@ -185,6 +203,10 @@ def simulate(scene: Scene, out: str | Path, resume: bool = False, progress: bool
         Show a progress bar (default: only when stderr is a terminal).
     checkpoint_every : int
         Steps between flushes of the buffered rows and the checkpoint.
+    keep_partial : bool
+        If the physics stops the run (a relaxation fails, a cell inverts), write the tables
+        of the steps computed so far, mark the run ``stopped`` with the reason in
+        ``run.json`` and return normally instead of raising.
 
     Returns
     -------
@@ -200,8 +222,9 @@ def simulate(scene: Scene, out: str | Path, resume: bool = False, progress: bool
         ckpt = parts / "checkpoint.npz"
         if status_file.exists():
             st = json.loads(status_file.read_text())
-            if st.get("status") == "complete":
-                raise SimulationError(f"run folder {str(out)!r} already holds a complete run; remove it to rerun")
+            if st.get("status") in ("complete", "stopped"):
+                raise SimulationError(f"run folder {str(out)!r} already holds a finished run "
+                                      f"({st['status']}); remove it to rerun")
             if not resume:
                 raise SimulationError(f"run folder {str(out)!r} holds an interrupted run "
                                       f"(status {st.get('status')}); use --resume to continue it or remove it")
@@ -212,6 +235,16 @@ def simulate(scene: Scene, out: str | Path, resume: bool = False, progress: bool
         io.write_json(status_file, status)
         try:
             _loop(scene, out, meta, ckpt if (resume and ckpt.exists()) else None, progress, checkpoint_every)
+        except SimulationError as e:
+            if not keep_partial:
+                status.update(status="failed", message=str(e))
+                io.write_json(status_file, status)
+                raise
+            # the physics stopped the run: publish what was computed, say why
+            io.PartWriter(out, meta).consolidate(out)
+            status.update(status="stopped", message=str(e))
+            io.write_json(status_file, status)
+            return out
         except BaseException as e:  # record why, keep what was written, re-raise
             status.update(status="failed", message=f"{type(e).__name__}: {e}")
             io.write_json(status_file, status)
@@ -227,7 +260,7 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
     every = scene["output"]["vertices_every"]
     stop = scene["stop"]
     if ckpt is not None:
-        tissue, rng, area0, result, rest = _load_checkpoint(ckpt)
+        tissue, rng, area0, result, rest, previous = _load_checkpoint(ckpt)
         if rest is None:
             rest = tissue.rest_for(model.rest_frame)
         writer.drop_after(tissue.step - 1)
@@ -241,10 +274,10 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         area = geometry._norm(geometry.vector_area(tissue.vertices, tissue.topology))
         tissue = tissue.with_(initial_area=area)
         area0 = float(area.sum())
+        previous = None
     target = stop["area_total"]
     if stop["area_ratio"] is not None:
         target = stop["area_ratio"] * area0
-    previous = None
     bar = _progress(progress)
     t_start = time.perf_counter()
     while True:
@@ -259,17 +292,7 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         A_T = float(trow["area_total"][0])
         done = (target is not None and A_T >= target) or tissue.step >= stop["max_steps"]
         if done or tissue.step % every == 0:
-            writer.add("vertices", {
-                "step": np.full(tissue.n_vertices, tissue.step, np.int64),
-                "vertex": np.arange(tissue.n_vertices, dtype=np.int64),
-                "x": tissue.vertices[:, 0], "y": tissue.vertices[:, 1], "z": tissue.vertices[:, 2],
-                "fixed": tissue.fixed})
-            topo = tissue.topology
-            writer.add("faces", {
-                "step": np.full(topo.n_fan, tissue.step, np.int64),
-                "cell": topo.fan_cell.astype(np.int64),
-                "corner": (np.arange(topo.n_fan) - topo.offsets[topo.fan_cell]).astype(np.int64),
-                "vertex": topo.fan_a.astype(np.int64)})
+            _record_shape(writer, tissue)
         if bar is not None:
             bar.update(1)
             bar.set_postfix_str(f"A_T={A_T:.1f} h={float(trow['height'][0]):.3f} "
@@ -279,22 +302,26 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         tissue = tissue.with_(rest_tensor=gstep.rest_tensor, rest_normal=geo.normal)
         if model.area_factor is not None:
             tissue, _ = division.divide(tissue, model.area_factor)
+        rest = tissue.rest_for(model.rest_frame)
         X0 = tissue.vertices
         if previous is not None and previous.shape == X0.shape:
-            X0 = X0 + (X0 - previous)  # secant predictor: the relaxed shape moves smoothly
+            guess = X0 + (X0 - previous)  # secant predictor: the relaxed shape moves smoothly
+            if np.isfinite(model.energy.evaluate(guess, tissue.topology, rest, grad=False).total):
+                X0 = guess
         previous = tissue.vertices
-        rest = tissue.rest_for(model.rest_frame)
         result = relax(model.energy, tissue.topology, rest, X0, tissue.fixed, model.relax)
         step = tissue.step + 1
         try:
             check_tissue(tissue, result, step)
         except SimulationError:
+            if tissue.step % every != 0:
+                _record_shape(writer, tissue)  # the last good shape, for the figures
             writer.flush(step - 1)
             raise
         tissue = tissue.with_(vertices=result.vertices, step=step, time=step * model.dt)
         if step % checkpoint_every == 0:
             writer.flush(step - 1)
-            _save_checkpoint(writer.parts / "checkpoint.npz", tissue, rng, area0, result, rest)
+            _save_checkpoint(writer.parts / "checkpoint.npz", tissue, rng, area0, result, rest, previous)
     if bar is not None:
         bar.close()
     writer.flush(tissue.step)

@@ -86,8 +86,9 @@ class EnergyModel:
         ``rest_shape`` is either the coaxial eigenvalues (n_cells, 2) or a
         :class:`RestShape` attached to the material.
         """
-        if self.backend == "numba" and not isinstance(rest_shape, RestShape) and self.barrier_stiffness == 0 and all(
-                np.ndim(p) == 0 for p in (self.mu, self.lam, self.mu_b, self.pressure, self.H0, self.gap_smoothing)):
+        if self.backend == "numba" and all(
+                np.ndim(p) == 0 for p in (self.mu, self.lam, self.mu_b, self.pressure, self.H0, self.gap_smoothing,
+                                          self.barrier_min, self.barrier_stiffness)):
             from . import kernel
 
             return EnergyTerms(*kernel.evaluate(self, X, topo, rest_shape, grad))

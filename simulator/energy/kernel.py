@@ -1,18 +1,24 @@
 """Fused compiled kernel for :meth:`simulator.energy.EnergyModel.evaluate`.
 
-One numba function computes the total energy ``U = U_elastic + U_bending - P V`` and its
-exact gradient with plain loops over cells and fan triangles. It reproduces, term by term,
-the vectorised NumPy reference (``geometry.centroids``, ``geometry.shape_matrix`` and
-``shape_matrix_backward``, ``elastic.value_and_grad``, ``geometry.fan_triangles`` and
+One numba function computes the total energy ``U = U_elastic + U_bending - P V`` (plus
+the optional convexity barrier) and its exact gradient with plain loops over cells and fan
+triangles. It reproduces, term by term, the vectorised NumPy reference
+(``geometry.centroids``, ``geometry.shape_matrix`` and ``shape_matrix_backward``,
+``elastic.value_and_grad`` or, for material-frame rest shapes,
+``elastic.material_value_and_grad``, ``barrier.value_and_grad``,
+``geometry.fan_triangles`` and
 ``fan_backward``, ``bending.value_and_grad``, ``geometry.volume`` and ``volume_backward``,
 ``geometry.centroids_backward``), which stays the reference implementation; the two agree
 to round-off (tests/energy/test_kernel.py).
 
 Passes:
 
-1. per cell: vertex mean, fan centroid, vector area, shape matrix, elastic energy and (if
-   the gradient is asked for) its backward into the vertex gradient ``gX`` and the
-   centroid gradient ``gC``;
+1. per cell: vertex mean, fan centroid, vector area, shape matrix, barrier, elastic energy
+   and (if the gradient is asked for) its backward into the vertex gradient ``gX`` and the
+   centroid gradient ``gC``. The barrier enters the backward through the doubled signed
+   fan-triangle areas and the cell area. If a fan triangle below ``barrier_min`` is
+   degenerate or inverted the barrier is ``inf`` and, as in the NumPy path, adds nothing to
+   the gradient: :func:`evaluate` then recomputes the gradient without the barrier;
 2. per fan triangle: cotangent Laplacian and mixed areas on the centroid fan (bending),
    the enclosed volume and its gradient;
 3. per node: Helfrich bending energy and its partials; then per fan triangle the fan
@@ -171,8 +177,9 @@ def _lap_corner_backward(gk, u, v, k_j1, k_j2):
 # The kernel
 # ---------------------------------------------------------------------------------------
 @_jit
-def energy_kernel(X, offsets, fan_a, fan_b, rest, mu, lam, mu_b, pressure, H0,
-                  barycentric, gap_smoothing, want_grad, want_volume):
+def energy_kernel(X, offsets, fan_a, fan_b, rest, material, rest_tensor, rest_normal,
+                  mu, lam, mu_b, pressure, H0, barycentric, gap_smoothing,
+                  barrier_min, barrier_stiffness, want_grad, want_volume):
     """Energy terms and gradient.
 
     Parameters
@@ -181,7 +188,15 @@ def energy_kernel(X, offsets, fan_a, fan_b, rest, mu, lam, mu_b, pressure, H0,
     offsets : int64 (n_cells + 1,)
     fan_a, fan_b : int64 (n_fan,)
     rest : float64 (n_cells, 2)
+        Coaxial rest-shape eigenvalues (unused, may be (0, 2), when ``material``).
+    material : bool
+        Rest shapes attached to the material (``elastic.material_value_and_grad``): the
+        tangent tensors ``rest_tensor`` (n_cells, 3, 3) of the planes with unit normals
+        ``rest_normal`` (n_cells, 3). Both may be empty when ``material`` is False.
     mu, lam, mu_b, pressure, H0, gap_smoothing : float
+    barrier_min, barrier_stiffness : float
+        The convexity barrier of :mod:`simulator.energy.barrier`, off when
+        ``barrier_stiffness <= 0``.
     barycentric : bool
         True for barycentric node areas, False for Meyer's mixed areas.
     want_grad : bool
@@ -191,8 +206,11 @@ def energy_kernel(X, offsets, fan_a, fan_b, rest, mu, lam, mu_b, pressure, H0,
 
     Returns
     -------
-    scalars : float64 (4,)
-        elastic, bending, pressure (``-P V``) and volume.
+    scalars : float64 (6,)
+        elastic, bending, pressure (``-P V``), volume, barrier and 1.0 if a fan triangle
+        below ``barrier_min`` is degenerate or inverted (barrier ``inf``; the gradient then
+        still holds the barrier's partial contributions and must be recomputed without the
+        barrier, see :func:`evaluate`), else 0.0.
     cell_e : float64 (n_cells,)
     G : float64 (n_vertices, 3), or (0, 3) without gradient.
     """
@@ -222,6 +240,10 @@ def energy_kernel(X, offsets, fan_a, fan_b, rest, mu, lam, mu_b, pressure, H0,
     # Pass 1: per cell, centroid, shape matrix, elastic energy and its backward
     # -----------------------------------------------------------------------------------
     E_el = 0.0
+    E_bar = 0.0
+    inverted = False
+    do_barrier = barrier_stiffness > 0.0
+    bscale = 0.0
     for c in range(nc):
         t0 = offsets[c]
         t1 = offsets[c + 1]
@@ -293,51 +315,122 @@ def energy_kernel(X, offsets, fan_a, fan_b, rest, mu, lam, mu_b, pressure, H0,
         M = _mm(_mm(P, S), P)
         tr = M[0] + M[4] + M[8]
         h = 0.5 * tr
-        dev = (M[0] - h * P[0], M[1] - h * P[1], M[2] - h * P[2],
-               M[3] - h * P[3], M[4] - h * P[4], M[5] - h * P[5],
-               M[6] - h * P[6], M[7] - h * P[7], M[8] - h * P[8])
-        dd = 0.0
-        for k in range(9):
-            dd += dev[k] * dev[k]
-        gap = np.sqrt(2.0 * dd)
-        # elastic energy (elastic.value_and_grad)
-        s_ = rest[c, 0] + rest[c, 1]
-        d_ = rest[c, 0] - rest[c, 1]
-        if gap_smoothing > 0:
-            gs_ = gap_smoothing * s_
-            eps2 = gs_ * gs_
-            Gg = np.sqrt(gap * gap + eps2)
-            dGdg = gap / Gg
-            # the rest-shape gap is smoothed the same way (zero energy at the rest shape)
-            d_ = np.sign(d_) * np.sqrt(d_ * d_ + eps2)
+        # convexity barrier (barrier.value_and_grad): phi_t = sides a_t / (2 A) per fan triangle
+        gA_bar = 0.0
+        if do_barrier:
+            bscale = ns / (2.0 * area)
+            for t in range(t0, t1):
+                ra = _sub(_row(X, fan_a[t]), cc)
+                rb = _sub(_row(X, fan_b[t]), cc)
+                phi = _dot(n, _cross(ra, rb)) * bscale
+                if phi < barrier_min:
+                    if phi <= 0:
+                        inverted = True
+                    else:
+                        r = barrier_min / phi - 1.0
+                        E_bar += barrier_stiffness * (r * r)
+                        dphi = -2.0 * barrier_stiffness * r * barrier_min / (phi * phi)
+                        gA_bar -= dphi * phi * inv_area
+        if material:
+            # elastic.material_value_and_grad: M0 = R T0 R^T, R = transport(n0 -> n)
+            n0 = _row(rest_normal, c)
+            T0 = (rest_tensor[c, 0, 0], rest_tensor[c, 0, 1], rest_tensor[c, 0, 2],
+                  rest_tensor[c, 1, 0], rest_tensor[c, 1, 1], rest_tensor[c, 1, 2],
+                  rest_tensor[c, 2, 0], rest_tensor[c, 2, 1], rest_tensor[c, 2, 2])
+            v = _cross(n0, n)
+            qr = 1.0 / (1.0 + _dot(n0, n))
+            K = (0.0, -v[2], v[1], v[2], 0.0, -v[0], -v[1], v[0], 0.0)
+            K2 = _mm(K, K)
+            R = (1.0 + K[0] + K2[0] * qr, K[1] + K2[1] * qr, K[2] + K2[2] * qr,
+                 K[3] + K2[3] * qr, 1.0 + K[4] + K2[4] * qr, K[5] + K2[5] * qr,
+                 K[6] + K2[6] * qr, K[7] + K2[7] * qr, 1.0 + K[8] + K2[8] * qr)
+            RT0 = _mm(R, T0)
+            Rt = (R[0], R[3], R[6], R[1], R[4], R[7], R[2], R[5], R[8])
+            M0 = _mm(RT0, Rt)
+            s_ = T0[0] + T0[4] + T0[8]
+            inv_s2 = 1.0 / (s_ * s_)
+            f2 = 0.0
+            for k in range(9):
+                dk = M[k] - M0[k]
+                f2 += dk * dk
+            dtr = tr - s_
+            dens = (mu * f2 + 0.5 * lam * dtr * dtr) * inv_s2
+            ec = area * dens
+            cell_e[c] = ec
+            E_el += ec
+            if not want_grad:
+                continue
+            gA = dens + gA_bar
+            gt = lam * area * dtr * inv_s2
+            coef = 2.0 * mu * area * inv_s2
+            gM = ((M[0] - M0[0]) * coef + gt, (M[1] - M0[1]) * coef, (M[2] - M0[2]) * coef,
+                  (M[3] - M0[3]) * coef, (M[4] - M0[4]) * coef + gt, (M[5] - M0[5]) * coef,
+                  (M[6] - M0[6]) * coef, (M[7] - M0[7]) * coef, (M[8] - M0[8]) * coef + gt)
+            # dn_k = <G, dR/dn_k> with G = -2 coef M R T0: with H = G + q (G K^T + K^T G),
+            # dn = h x n0 - q^2 <G, K^2> n0, h the axial vector of H's antisymmetric part
+            G = _m_scale(_mm(M, RT0), -2.0 * coef)
+            Kt = (K[0], K[3], K[6], K[1], K[4], K[7], K[2], K[5], K[8])
+            GKt = _mm(G, Kt)
+            KtG = _mm(Kt, G)
+            H = (G[0] + qr * (GKt[0] + KtG[0]), G[1] + qr * (GKt[1] + KtG[1]), G[2] + qr * (GKt[2] + KtG[2]),
+                 G[3] + qr * (GKt[3] + KtG[3]), G[4] + qr * (GKt[4] + KtG[4]), G[5] + qr * (GKt[5] + KtG[5]),
+                 G[6] + qr * (GKt[6] + KtG[6]), G[7] + qr * (GKt[7] + KtG[7]), G[8] + qr * (GKt[8] + KtG[8]))
+            hv = (H[7] - H[5], H[2] - H[6], H[3] - H[1])
+            GK2 = 0.0
+            for k in range(9):
+                GK2 += G[k] * K2[k]
+            gn_extra = _sub(_cross(hv, n0), _scale(n0, qr * qr * GK2))
+            X1 = _mm(_mm(gM, P), S)
+            gP = (X1[0] + X1[0], X1[1] + X1[3], X1[2] + X1[6],
+                  X1[3] + X1[1], X1[4] + X1[4], X1[5] + X1[7],
+                  X1[6] + X1[2], X1[7] + X1[5], X1[8] + X1[8])
+            gn = _add(_scale(_mv(gP, n), -2.0), gn_extra)
         else:
-            Gg = gap
-            dGdg = 1.0
-        inv_s2 = 1.0 / (s_ * s_)
-        dt_ = tr - s_
-        dg_ = Gg - d_
-        dens = (mu * 0.5 * (dt_ * dt_ + dg_ * dg_) + 0.5 * lam * dt_ * dt_) * inv_s2
-        ec = area * dens
-        cell_e[c] = ec
-        E_el += ec
-        if not want_grad:
-            continue
-        gA = dens
-        gt = area * (mu + lam) * dt_ * inv_s2
-        gg = area * mu * dg_ * inv_s2 * dGdg
-        # shape_matrix_backward
-        safe_gap = gap if gap > 0 else 1.0
-        gdev = _m_scale(dev, 2.0 * gg / safe_gap)
-        gM = (gdev[0] + gt, gdev[1], gdev[2],
-              gdev[3], gdev[4] + gt, gdev[5],
-              gdev[6], gdev[7], gdev[8] + gt)
+            dev = (M[0] - h * P[0], M[1] - h * P[1], M[2] - h * P[2],
+                   M[3] - h * P[3], M[4] - h * P[4], M[5] - h * P[5],
+                   M[6] - h * P[6], M[7] - h * P[7], M[8] - h * P[8])
+            dd = 0.0
+            for k in range(9):
+                dd += dev[k] * dev[k]
+            gap = np.sqrt(2.0 * dd)
+            # elastic energy (elastic.value_and_grad)
+            s_ = rest[c, 0] + rest[c, 1]
+            d_ = rest[c, 0] - rest[c, 1]
+            if gap_smoothing > 0:
+                gs_ = gap_smoothing * s_
+                eps2 = gs_ * gs_
+                Gg = np.sqrt(gap * gap + eps2)
+                dGdg = gap / Gg
+                # the rest-shape gap is smoothed the same way (zero energy at the rest shape)
+                d_ = np.sign(d_) * np.sqrt(d_ * d_ + eps2)
+            else:
+                Gg = gap
+                dGdg = 1.0
+            inv_s2 = 1.0 / (s_ * s_)
+            dt_ = tr - s_
+            dg_ = Gg - d_
+            dens = (mu * 0.5 * (dt_ * dt_ + dg_ * dg_) + 0.5 * lam * dt_ * dt_) * inv_s2
+            ec = area * dens
+            cell_e[c] = ec
+            E_el += ec
+            if not want_grad:
+                continue
+            gA = dens + gA_bar
+            gt = area * (mu + lam) * dt_ * inv_s2
+            gg = area * mu * dg_ * inv_s2 * dGdg
+            # shape_matrix_backward
+            safe_gap = gap if gap > 0 else 1.0
+            gdev = _m_scale(dev, 2.0 * gg / safe_gap)
+            gM = (gdev[0] + gt, gdev[1], gdev[2],
+                  gdev[3], gdev[4] + gt, gdev[5],
+                  gdev[6], gdev[7], gdev[8] + gt)
+            X1 = _mm(_mm(gM, P), S)
+            q = -0.5 * tr
+            gP = (q * gdev[0] + X1[0] + X1[0], q * gdev[1] + X1[1] + X1[3], q * gdev[2] + X1[2] + X1[6],
+                  q * gdev[3] + X1[3] + X1[1], q * gdev[4] + X1[4] + X1[4], q * gdev[5] + X1[5] + X1[7],
+                  q * gdev[6] + X1[6] + X1[2], q * gdev[7] + X1[7] + X1[5], q * gdev[8] + X1[8] + X1[8])
+            gn = _scale(_mv(gP, n), -2.0)
         gS = _mm(_mm(P, gM), P)
-        X1 = _mm(_mm(gM, P), S)
-        q = -0.5 * tr
-        gP = (q * gdev[0] + X1[0] + X1[0], q * gdev[1] + X1[1] + X1[3], q * gdev[2] + X1[2] + X1[6],
-              q * gdev[3] + X1[3] + X1[1], q * gdev[4] + X1[4] + X1[4], q * gdev[5] + X1[5] + X1[7],
-              q * gdev[6] + X1[6] + X1[2], q * gdev[7] + X1[7] + X1[5], q * gdev[8] + X1[8] + X1[8])
-        gn = _scale(_mv(gP, n), -2.0)
         gc = zero3
         for t in range(t0, t1):
             a = fan_a[t]
@@ -350,6 +443,11 @@ def energy_kernel(X, offsets, fan_a, fan_b, rest, mu, lam, mu_b, pressure, H0,
             gSra = _mv(gS, ra)
             gSrb = _mv(gS, rb)
             ga = (_dot(ra, gSra) + _dot(rb, gSrb) + 0.5 * (_dot(ra, gSrb) + _dot(rb, gSra))) * TWELFTH
+            if do_barrier:
+                phi = at * bscale
+                if phi < barrier_min and phi > 0:
+                    r = barrier_min / phi - 1.0
+                    ga += -2.0 * barrier_stiffness * r * barrier_min / (phi * phi) * bscale
             # gT = gS a / 12: gra = 2 gT ra + gT rb, grb = 2 gT rb + gT ra
             f = at * TWELFTH
             gra = _add(_scale(_add(_scale(gSra, 2.0), gSrb), f), _scale(_cross(rb, n), ga))
@@ -633,19 +731,28 @@ def energy_kernel(X, offsets, fan_a, fan_b, rest, mu, lam, mu_b, pressure, H0,
             for t in range(t0, t1):
                 _scatter(gX, fan_a[t], gm)
 
-    scalars = np.empty(4)
+    scalars = np.empty(6)
     scalars[0] = E_el
     scalars[1] = E_b
     scalars[2] = -pressure * V if want_volume else 0.0
     scalars[3] = V if want_volume else 0.0
+    scalars[4] = np.inf if inverted else E_bar
+    scalars[5] = 1.0 if inverted else 0.0
     return scalars, cell_e, gX
+
+
+_NO_TENSOR = np.zeros((0, 3, 3))
+_NO_NORMAL = np.zeros((0, 3))
+_NO_COAXIAL = np.zeros((0, 2))
 
 
 def evaluate(model, X, topo, rest_shape, grad=True):
     """Run the kernel for an :class:`~simulator.energy.EnergyModel` with scalar parameters.
 
-    Returns ``(elastic, bending, pressure, volume, cell_elastic, grad or None)``, the
-    fields of :class:`~simulator.energy.EnergyTerms`.
+    ``rest_shape`` is the coaxial eigenvalues (n_cells, 2) or a
+    :class:`~simulator.energy.RestShape`. Returns ``(elastic, bending, pressure, volume,
+    cell_elastic, grad or None, barrier)``, the fields of
+    :class:`~simulator.energy.EnergyTerms`.
     """
     code = MIXED_AREA_CODES.get(model.mixed_area)
     if code is None:
@@ -653,11 +760,26 @@ def evaluate(model, X, topo, rest_shape, grad=True):
             raise ValueError(f"mixed_area must be 'meyer' or 'barycentric', got {model.mixed_area!r}")
         code = 0
     want_volume = model.pressure != 0 or not grad
-    scal, cell_e, G = energy_kernel(
-        np.ascontiguousarray(X, dtype=np.float64),
-        topo.offsets, topo.fan_a, topo.fan_b,
-        np.ascontiguousarray(rest_shape, dtype=np.float64),
-        float(model.mu), float(model.lam), float(model.mu_b), float(model.pressure),
-        float(model.H0), code == 1, float(model.gap_smoothing), bool(grad), bool(want_volume))
+    tensor = getattr(rest_shape, "tensor", None)
+    if tensor is not None:
+        material = True
+        rest = _NO_COAXIAL
+        tensor = np.ascontiguousarray(tensor, dtype=np.float64)
+        normal = np.ascontiguousarray(rest_shape.normal, dtype=np.float64)
+    else:
+        material = False
+        rest = np.ascontiguousarray(rest_shape, dtype=np.float64)
+        tensor, normal = _NO_TENSOR, _NO_NORMAL
+    Xc = np.ascontiguousarray(X, dtype=np.float64)
+    args = (Xc, topo.offsets, topo.fan_a, topo.fan_b, rest, material, tensor, normal,
+            float(model.mu), float(model.lam), float(model.mu_b), float(model.pressure),
+            float(model.H0), code == 1, float(model.gap_smoothing))
+    stiffness = float(model.barrier_stiffness)
+    scal, cell_e, G = energy_kernel(*args, float(model.barrier_min), stiffness, bool(grad), bool(want_volume))
+    if grad and scal[5] != 0.0:
+        # A fan triangle is inverted: the barrier is infinite and, as in the NumPy path,
+        # contributes nothing to the gradient. Its partial contributions are already mixed
+        # into G, so recompute the gradient without it (rare: rejected line-search points).
+        G = energy_kernel(*args, float(model.barrier_min), 0.0, True, bool(want_volume))[2]
     return (float(scal[0]), float(scal[1]), float(scal[2]), float(scal[3]), cell_e,
-            G if grad else None)
+            G if grad else None, float(scal[4]))

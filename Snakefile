@@ -1,0 +1,31 @@
+"""Rebuild every figure and table of Khadka, Julien & Alim from simulation.
+
+    snakemake -j2 all                      # everything (config/config.yaml)
+    snakemake -j2 fig_feedbackGrowth       # one figure and what it needs
+    snakemake -j2 all --configfile config/ci.yaml   # the small CI configuration
+"""
+from snakemake.utils import min_version, validate
+
+min_version("9.0")
+
+
+configfile: "config/config.yaml"
+
+
+validate(config, "workflow/schemas/config.schema.yaml")
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/simulate.smk"
+include: "workflow/rules/analyse.smk"
+include: "workflow/rules/tables.smk"
+include: "workflow/rules/figures.smk"
+
+
+rule all:
+    input:
+        expand("results/figures/{label}.png", label=FIGURES),
+        "results/tables/table_s1.csv",
+        "results/tables/table_s2.csv",
+        "results/claims.csv",
+    default_target: True

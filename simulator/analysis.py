@@ -1,0 +1,101 @@
+"""From run tables to the numbers the paper plots: per-step summaries, exponential fits,
+growth ratios, interpolation on the tissue area A_T, and the checked claims.
+
+All functions take and return pandas DataFrames; none reads files (the workflow scripts do).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from scipy.optimize import curve_fit
+
+from .tissue import BOUNDARY, MERISTEM, PRIMORDIUM
+
+REGION_LABELS = {PRIMORDIUM: "primordium", BOUNDARY: "boundary", MERISTEM: "meristem"}
+BOUNDARY_MEANS = ["stress_radial", "stress_orthoradial", "growth_radial", "growth_orthoradial",
+                  "stress_anisotropy", "gaussian_curvature", "mean_curvature",
+                  "stiffness_radial", "stiffness_orthoradial"]
+
+
+def run_summary(tissue: pd.DataFrame, cells: pd.DataFrame) -> pd.DataFrame:
+    """One row per step: tissue totals plus region means of the cell fields.
+
+    Columns: everything of ``tissue.parquet``, ``mean_area_<region>``,
+    ``roundness_<region>``, ``boundary_<field>`` for the boundary-cell means of
+    :data:`BOUNDARY_MEANS`, and ``boundary_stress_difference`` (orthoradial - radial).
+    """
+    g = cells.groupby(["step", "region"])
+    area = g["area"].mean().unstack("region")
+    rnd = g["roundness"].mean().unstack("region")
+    out = tissue.set_index("step").copy()
+    for code, name in REGION_LABELS.items():
+        if code in area:
+            out[f"mean_area_{name}"] = area[code]
+            out[f"roundness_{name}"] = rnd[code]
+    b = cells[cells["region"] == BOUNDARY]
+    present = [c for c in BOUNDARY_MEANS if c in b]
+    bm = b.groupby("step")[present].mean()
+    for c in present:
+        out[f"boundary_{c}"] = bm[c]
+    if "boundary_stress_radial" in out:
+        out["boundary_stress_difference"] = out["boundary_stress_orthoradial"] - out["boundary_stress_radial"]
+    return out.reset_index()
+
+
+def on_area_grid(summary: pd.DataFrame, grid: np.ndarray, columns: list[str]) -> pd.DataFrame:
+    """Interpolate columns of a summary on a grid of tissue areas A_T.
+
+    Grid points beyond the run's last A_T are NaN (a run that stopped early is not
+    extrapolated).
+    """
+    A = np.maximum.accumulate(summary["area_total"].to_numpy())
+    out = {"area_total": grid}
+    for c in columns:
+        y = summary[c].to_numpy(dtype=float)
+        v = np.interp(grid, A, y, left=np.nan, right=np.nan)
+        out[c] = v
+    return pd.DataFrame(out)
+
+
+def fit_exponential(t: np.ndarray, A: np.ndarray) -> tuple[float, float]:
+    """Least-squares fit of ``A = A0 exp(k t)``; returns (A0, k)."""
+    t = np.asarray(t, float)
+    A = np.asarray(A, float)
+    ok = np.isfinite(A) & (A > 0)
+    t, A = t[ok], A[ok]
+    k0, logA0 = np.polyfit(t, np.log(A), 1)
+    (A0, k), _ = curve_fit(lambda tt, a0, kk: a0 * np.exp(kk * tt), t, A, p0=(np.exp(logA0), k0), maxfev=10000)
+    return float(A0), float(k)
+
+
+def growth_ratio(summary: pd.DataFrame) -> dict:
+    """Fitted growth rates kappa*_f, kappa*_s (mean cell area of primordium and meristem
+    against time) and r_g = kappa*_f / kappa*_s."""
+    t = summary["time"].to_numpy()
+    _, kf = fit_exponential(t, summary["mean_area_primordium"].to_numpy())
+    _, ks = fit_exponential(t, summary["mean_area_meristem"].to_numpy())
+    return {"kappa_star_f": kf, "kappa_star_s": ks, "r_g": kf / ks if ks != 0 else np.nan}
+
+
+def slope(x: np.ndarray, y: np.ndarray) -> float:
+    """Least-squares slope of y against x (NaNs dropped)."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    ok = np.isfinite(x) & np.isfinite(y)
+    if ok.sum() < 2:
+        return float("nan")
+    return float(np.polyfit(x[ok], y[ok], 1)[0])
+
+
+def value_at_area(summary: pd.DataFrame, column: str, area: float) -> float:
+    """A column interpolated at tissue area ``area`` (NaN if the run stopped before it)."""
+    return float(on_area_grid(summary, np.array([area]), [column])[column].iloc[0])
+
+
+def replicate_band(frames: list[pd.DataFrame], key: str = "area_total") -> pd.DataFrame:
+    """Mean and standard deviation across replicate tables on the same grid."""
+    stacked = pd.concat([f.assign(replicate=i) for i, f in enumerate(frames)])
+    cols = [c for c in stacked.columns if c not in (key, "replicate")]
+    g = stacked.groupby(key)[cols]
+    mean = g.mean()
+    std = g.std(ddof=1) if len(frames) > 1 else mean * 0.0
+    return mean.join(std, rsuffix="_sd").reset_index()

@@ -1,0 +1,36 @@
+"""One plotting function per figure label of the paper.
+
+Every function takes ``runs`` (a dict from grid name to a list of
+:class:`~simulator.plots.data.RunData`) and ``params`` (the figure settings of the
+config) and returns ``(figure, data)``, where ``data`` is a tidy DataFrame of exactly the
+numbers plotted.
+"""
+from __future__ import annotations
+
+import importlib
+
+from .common import apply_style, save
+from .data import RunData, load_runs
+
+_MODULES = ("main", "supplement", "cartoons")
+
+
+def figure_function(label: str):
+    """The plotting function of a figure label (``-`` in labels maps to ``_``)."""
+    name = label.replace("-", "_")
+    for m in _MODULES:
+        mod = importlib.import_module(f"{__name__}.{m}")
+        if hasattr(mod, name):
+            return getattr(mod, name)
+    raise KeyError(f"no plotting function for figure {label!r}")
+
+
+def make_figure(label: str, inputs: dict[str, list[str]], params: dict, pdf: str, png: str, csv: str) -> None:
+    """Load the runs of ``inputs``, draw figure ``label`` and write PDF, PNG and data CSV."""
+    apply_style()
+    runs = {name: load_runs(files) for name, files in inputs.items()}
+    fig, data = figure_function(label)(runs, params)
+    save(fig, data, pdf, png, csv)
+
+
+__all__ = ["RunData", "load_runs", "figure_function", "make_figure", "apply_style", "save"]

@@ -1,0 +1,16 @@
+"""Per-run summaries: one row per step with the region and boundary means."""
+
+
+rule summarise:
+    input:
+        tissue=f"{RUN_PATTERN}/tissue.parquet",
+        cells=f"{RUN_PATTERN}/cells.parquet",
+    output:
+        f"{RUN_PATTERN}/summary.parquet",
+    log:
+        f"logs/summarise/{SCENE}/{RUNSPACE.wildcard_pattern}.log",
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    script:
+        "../scripts/summarise.py"

@@ -1,0 +1,92 @@
+"""Run grids, path helpers and wildcard constraints shared by every stage.
+
+Every grid of config/config.yaml is expanded into *points* (a dict of the swept
+parameters). All points of all grids, times the replicate seeds, form one Paramspace, so a
+run is computed once and shared by every figure that needs it; editing one grid value adds
+or removes exactly that run and what depends on it.
+"""
+import copy
+
+import pandas as pd
+from snakemake.utils import Paramspace
+
+PARAMS = ["kappa_f", "kappa_s", "eta", "mu_b", "lam", "division", "seed"]
+SCENE = config["scene"]
+RUNS_DIR = f"results/runs/{SCENE}"
+
+
+def _point(**kw):
+    p = {k: config["defaults"][k] for k in PARAMS if k != "seed"}
+    p.update(kw)
+    p["division"] = int(bool(p["division"]))
+    for k in ("kappa_f", "kappa_s", "eta", "mu_b", "lam"):
+        p[k] = round(float(p[k]), 10)
+    return p
+
+
+def _sets():
+    g = config["grids"]
+    sets = {}
+    rg = g["rg_sweep"]
+    sets["rg_sweep"] = [_point(kappa_f=kf, kappa_s=rg["kappa_s"], eta=0.0) for kf in rg["kappa_f"]]
+    for name, (kf, ks) in g["eta_sweep"]["rates"].items():
+        sets[f"eta_{name}"] = [_point(kappa_f=kf, kappa_s=ks, eta=e) for e in g["eta_sweep"]["eta"]]
+    for name, pairs in g["equal_rg"].items():
+        sets[f"equal_{name}"] = [_point(kappa_f=kf, kappa_s=ks, eta=0.0) for kf, ks in pairs]
+    sets["bending"] = [_point(mu_b=mb, eta=e) for e in g["bending"]["eta"] for mb in g["bending"]["mu_b"]]
+    nu = g["poisson"]["nu"]
+    mu = config["base"].get("mechanics", {}).get("mu", 1.0)
+    lam = 2.0 * mu * nu / (1.0 - nu)
+    sets["poisson"] = [_point(lam=lam, eta=e) for e in g["poisson"]["eta"]]
+    sets["division"] = [_point(division=True, eta=e) for e in g["division"]["eta"]]
+    k = g["uniform"]["kappa"]
+    sets["uniform"] = [_point(kappa_f=k, kappa_s=k, eta=0.0)]
+    return sets
+
+
+SEEDS = [config["seed"] + r for r in range(config["replicates"])]
+SETS = _sets()
+_rows = [dict(p, seed=s) for pts in SETS.values() for p in pts for s in SEEDS]
+RUNSPACE = Paramspace(pd.DataFrame(_rows, columns=PARAMS).drop_duplicates().reset_index(drop=True),
+                      filename_params="*")
+RUN_PATTERN = f"{RUNS_DIR}/{RUNSPACE.wildcard_pattern}"
+
+
+wildcard_constraints:
+    **{p: r"[^_/]+" for p in PARAMS},
+
+
+def run_dir(point, seed):
+    """Folder of one run, formatted as the Paramspace formats its instances."""
+    values = dict(point, seed=seed)
+    return f"{RUNS_DIR}/" + "_".join(f"{k}~{values[k]}" for k in PARAMS)
+
+
+def set_files(name, filename):
+    """Files of every point (times every seed) of a grid, point-major."""
+    return [f"{run_dir(p, s)}/{filename}" for p in SETS[name] for s in SEEDS]
+
+
+def scene_for(wildcards):
+    """The complete scene of one run: the base keys plus its point's parameters."""
+    inst = RUNSPACE.instance(wildcards)
+    scene = copy.deepcopy(config["base"])
+    scene["name"] = f"{SCENE}-" + RUNSPACE.wildcard_pattern.format(**wildcards)
+    scene["seed"] = int(inst["seed"])
+    growth = scene.setdefault("growth", {})
+    growth.update(kappa_f=float(inst["kappa_f"]), kappa_s=float(inst["kappa_s"]), eta=float(inst["eta"]))
+    mech = scene.setdefault("mechanics", {})
+    mech.update(mu_b=float(inst["mu_b"]), lam=float(inst["lam"]))
+    scene["division"] = {"enabled": bool(int(inst["division"])),
+                         "area_factor": float(config["grids"]["division"]["area_factor"])}
+    return scene
+
+
+def all_run_files(filename):
+    return [f"{RUNS_DIR}/{pattern}/{filename}" for pattern in RUNSPACE.instance_patterns]
+
+
+def figure_params():
+    """The settings every figure, table and claim script receives."""
+    return {"figures": config["figures"], "sets": SETS, "seeds": SEEDS,
+            "grids": config["grids"], "defaults": config["defaults"]}

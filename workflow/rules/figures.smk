@@ -1,0 +1,92 @@
+"""One rule per figure of the paper (named after its LaTeX label), plus the claims table.
+
+FIGURES maps a label to the plotting function of simulator.plots and the grids whose runs
+it reads. Each rule writes <label>.pdf, <label>.png and <label>.data.csv (the plotted
+numbers) under results/figures/.
+"""
+
+SUMMARY = ["summary.parquet"]
+SHAPES = ["summary.parquet", "cells.parquet", "vertices.parquet", "faces.parquet"]
+REF = {"set": "eta_rg4.8"}
+
+FIGURES = {
+    # main text
+    "maincartoon": {"eta_rg4.8": SHAPES},
+    "auxinAccumulation": {"eta_rg4.8": SHAPES},
+    "lockhartHomogeneousGrowth": {"eta_rg4.8": SHAPES, "uniform": SHAPES},
+    "primiordia-nonprimiordia-ChangeComparision": {"eta_rg4.8": SHAPES},
+    "growthRatioChange": {"rg_sweep": SUMMARY},
+    "feedbackGrowth": {"eta_rg4.8": SUMMARY, "eta_rg9.4": SUMMARY},
+    "feedbackROStress": {"eta_rg4.8": SUMMARY},
+    "anisotropyScatterPlot": {"eta_rg4.8": SUMMARY, "eta_rg9.4": SUMMARY},
+    # supplement
+    "growthHeightMeasurement": {"eta_rg4.8": SHAPES},
+    "boundarycellslabelled": {"eta_rg4.8": SHAPES},
+    "1-ring-neighbours": {"eta_rg4.8": SHAPES},
+    "meshTriangulation": {"eta_rg4.8": SHAPES},
+    "varyfkexponentialfit": {"rg_sweep": SUMMARY},
+    "growthRationChangeComparision": {"equal_rg9.6": SUMMARY, "equal_rg4.8": SUMMARY},
+    "stiffnessReorganisationn8": {"eta_rg4.8": SHAPES},
+    "stiffnessReorganisationn0": {"eta_rg4.8": SHAPES},
+    "cellDivision": {"division": SHAPES},
+    "varyBending": {"bending": SUMMARY},
+    "stressAnisotropyOverlaid": {"eta_rg4.8": SHAPES},
+    "gaussiancurvature": {"eta_rg4.8": SHAPES},
+    "cellroundness": {"eta_rg4.8": SUMMARY},
+    "compressiveFeedback": {},
+    "varyPoissonRatio": {"poisson": SUMMARY},
+    "cellDistorted2d": {},
+    "cellDistorted3d": {"eta_rg4.8": SHAPES},
+}
+
+
+def _inputs(needs):
+    return {name: [f for fn in files for f in set_files(name, fn)] for name, files in needs.items()}
+
+
+for _label, _needs in FIGURES.items():
+
+    rule:
+        name:
+            f"fig_{_label.replace('-', '_')}"
+        input:
+            **_inputs(_needs),
+        output:
+            pdf=f"results/figures/{_label}.pdf",
+            png=report(f"results/figures/{_label}.png", caption=f"../report/fig_{_label}.rst",
+                       category="Figures"),
+            data=f"results/figures/{_label}.data.csv",
+        params:
+            label=_label,
+            settings=figure_params(),
+        log:
+            f"logs/figures/{_label}.log",
+        resources:
+            mem_mb=2000,
+            runtime=10,
+        script:
+            "../scripts/figure.py"
+
+
+rule claims:
+    input:
+        eta=set_files("eta_rg4.8", "summary.parquet"),
+        eta94=set_files("eta_rg9.4", "summary.parquet"),
+        rg=set_files("rg_sweep", "summary.parquet"),
+        equal96=set_files("equal_rg9.6", "summary.parquet"),
+        equal48=set_files("equal_rg4.8", "summary.parquet"),
+        bending=set_files("bending", "summary.parquet"),
+        poisson=set_files("poisson", "summary.parquet"),
+        division=set_files("division", "summary.parquet"),
+        uniform=set_files("uniform", "summary.parquet"),
+        cells_eta=set_files("eta_rg4.8", "cells.parquet"),
+        table_s2="results/tables/table_s2.csv",
+    output:
+        csv=report("results/claims.csv", caption="../report/claims.rst", category="Claims"),
+        md="results/claims.md",
+    params:
+        settings=figure_params(),
+    log:
+        "logs/claims.log",
+    script:
+        "../scripts/claims.py"

@@ -1,0 +1,21 @@
+"""One rule runs one grid point: scene in, Parquet tables out."""
+
+
+rule simulate:
+    output:
+        tissue=f"{RUN_PATTERN}/tissue.parquet",
+        cells=f"{RUN_PATTERN}/cells.parquet",
+        vertices=f"{RUN_PATTERN}/vertices.parquet",
+        faces=f"{RUN_PATTERN}/faces.parquet",
+    params:
+        scene=scene_for,
+    log:
+        f"logs/simulate/{SCENE}/{RUNSPACE.wildcard_pattern}.log",
+    benchmark:
+        f"results/benchmarks/simulate/{SCENE}/{RUNSPACE.wildcard_pattern}.tsv"
+    threads: 1
+    resources:
+        mem_mb=1500,
+        runtime=120,
+    script:
+        "../scripts/simulate.py"

@@ -1,0 +1,32 @@
+"""Table S1 (the parameters actually used) and Table S2 (fitted growth rates)."""
+
+
+rule tab_simulationparameters:
+    output:
+        csv=report("results/tables/table_s1.csv", caption="../report/table_s1.rst", category="Tables"),
+        md="results/tables/table_s1.md",
+    params:
+        base=config["base"],
+        defaults=config["defaults"],
+        grids=config["grids"],
+        seed=config["seed"],
+        replicates=config["replicates"],
+    log:
+        "logs/tables/table_s1.log",
+    script:
+        "../scripts/table_s1.py"
+
+
+rule tab_growthratiotable:
+    input:
+        set_files("rg_sweep", "summary.parquet"),
+    output:
+        csv=report("results/tables/table_s2.csv", caption="../report/table_s2.rst", category="Tables"),
+        md="results/tables/table_s2.md",
+        png="results/tables/table_s2.png",
+    params:
+        settings=figure_params(),
+    log:
+        "logs/tables/table_s2.log",
+    script:
+        "../scripts/table_s2.py"

@@ -1,0 +1,88 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: config/config.yaml of the pipeline (see config/README.md)
+type: object
+additionalProperties: false
+required: [scene, seed, replicates, base, defaults, grids, figures]
+definitions:
+  rate: {type: number, minimum: 0}
+  pair: {type: array, items: {$ref: "#/definitions/rate"}, minItems: 2, maxItems: 2}
+  etas: {type: array, items: {type: number, minimum: 0}, minItems: 1}
+properties:
+  scene: {type: string, pattern: "^[A-Za-z0-9.-]+$"}
+  seed: {type: integer, minimum: 0}
+  replicates: {type: integer, minimum: 1, maximum: 100}
+  base: {type: object, description: "scene keys shared by every run; validated by the simulator per run"}
+  defaults:
+    type: object
+    additionalProperties: false
+    required: [kappa_f, kappa_s, eta, mu_b, lam, division]
+    properties:
+      kappa_f: {$ref: "#/definitions/rate"}
+      kappa_s: {$ref: "#/definitions/rate"}
+      eta: {type: number, minimum: 0}
+      mu_b: {type: number, minimum: 0}
+      lam: {type: number, minimum: 0}
+      division: {type: boolean}
+  grids:
+    type: object
+    additionalProperties: false
+    required: [rg_sweep, eta_sweep, equal_rg, bending, poisson, division, uniform]
+    properties:
+      rg_sweep:
+        type: object
+        additionalProperties: false
+        required: [kappa_s, kappa_f]
+        properties:
+          kappa_s: {type: number, exclusiveMinimum: 0}
+          kappa_f: {type: array, items: {$ref: "#/definitions/rate"}, minItems: 2}
+      eta_sweep:
+        type: object
+        additionalProperties: false
+        required: [eta, rates]
+        properties:
+          eta: {$ref: "#/definitions/etas"}
+          rates:
+            type: object
+            required: [rg4.8, rg9.4]
+            additionalProperties: {$ref: "#/definitions/pair"}
+      equal_rg:
+        type: object
+        required: [rg9.6, rg4.8]
+        additionalProperties: {type: array, items: {$ref: "#/definitions/pair"}, minItems: 2}
+      bending:
+        type: object
+        additionalProperties: false
+        required: [mu_b, eta]
+        properties:
+          mu_b: {type: array, items: {type: number, minimum: 0}, minItems: 1}
+          eta: {$ref: "#/definitions/etas"}
+      poisson:
+        type: object
+        additionalProperties: false
+        required: [nu, eta]
+        properties:
+          nu: {type: number, minimum: 0, exclusiveMaximum: 1}
+          eta: {$ref: "#/definitions/etas"}
+      division:
+        type: object
+        additionalProperties: false
+        required: [eta, area_factor]
+        properties:
+          eta: {$ref: "#/definitions/etas"}
+          area_factor: {type: number, exclusiveMinimum: 1}
+      uniform:
+        type: object
+        additionalProperties: false
+        required: [kappa]
+        properties:
+          kappa: {type: number, exclusiveMinimum: 0}
+  figures:
+    type: object
+    additionalProperties: false
+    required: [area_start, area_stop, area_points, snapshot_areas, feedback_eta]
+    properties:
+      area_start: {type: number, exclusiveMinimum: 0}
+      area_stop: {type: number, exclusiveMinimum: 0}
+      area_points: {type: integer, minimum: 2}
+      snapshot_areas: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 3, maxItems: 3}
+      feedback_eta: {type: number, minimum: 0}

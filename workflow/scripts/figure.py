@@ -1,0 +1,10 @@
+"""Draw one figure of the paper (simulator.plots.make_figure)."""
+import sys
+
+from simulator.plots import make_figure
+
+with open(snakemake.log[0], "w") as log:
+    sys.stderr = log
+    inputs = {k: list(v) for k, v in snakemake.input.items()}
+    make_figure(snakemake.params.label, inputs, snakemake.params.settings,
+                snakemake.output.pdf, snakemake.output.png, snakemake.output.data)

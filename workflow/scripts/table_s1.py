@@ -1,0 +1,12 @@
+"""Table S1 from the configuration actually used (simulator.tables.table_s1)."""
+import sys
+
+from simulator import io
+from simulator.tables import table_s1, to_markdown
+
+with open(snakemake.log[0], "w") as log:
+    sys.stderr = log
+    t = table_s1(snakemake.params.base, snakemake.params.defaults, snakemake.params.grids,
+                 snakemake.params.seed, snakemake.params.replicates)
+    io.write_csv(snakemake.output.csv, t)
+    io.write_text(snakemake.output.md, to_markdown(t, "Table S1: simulation parameters used"))
