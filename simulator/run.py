@@ -305,8 +305,10 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         rest = tissue.rest_for(model.rest_frame)
         X0 = tissue.vertices
         if previous is not None and previous.shape == X0.shape:
-            guess = X0 + (X0 - previous)  # secant predictor: the relaxed shape moves smoothly
-            if np.isfinite(model.energy.evaluate(guess, tissue.topology, rest, grad=False).total):
+            # secant predictor (the relaxed shape moves smoothly), kept only if it is better
+            guess = X0 + (X0 - previous)
+            e_guess = model.energy.evaluate(guess, tissue.topology, rest, grad=False).total
+            if e_guess < model.energy.evaluate(X0, tissue.topology, rest, grad=False).total:
                 X0 = guess
         previous = tissue.vertices
         result = relax(model.energy, tissue.topology, rest, X0, tissue.fixed, model.relax)

@@ -27,9 +27,9 @@ DEFAULTS: dict[str, Any] = {
                   "mixed_area": "barycentric", "gap_smoothing": 1e-3,
                   "rest_frame": "coaxial", "barrier_min": 0.1, "barrier_stiffness": 0.01},
     "growth": {"kappa_s": 0.1, "kappa_f": 0.5, "eta": 8.0, "noise": 0.1, "dt": 1.0,
-               "driver": "strain", "stress": "authors"},
+               "driver": "deformation", "stress": "paper"},
     "division": {"enabled": False, "area_factor": 2.0},
-    "relax": {"method": "lbfgs", "gtol": 1e-6, "max_evaluations": 20000, "max_seconds": 120.0,
+    "relax": {"method": "lbfgs", "gtol": 1e-5, "max_evaluations": 20000, "max_seconds": 120.0,
               "vector_storage": 10, "restarts": 3, "xtol_abs": 1e-5, "initial_step": 1e-3},
     "stop": {"area_total": 850.0, "area_ratio": None, "max_steps": 3000},
     "output": {"vertices_every": 10},
@@ -46,7 +46,7 @@ def _obj(props: dict, required=()):
 
 
 SCHEMA = _obj({
-    "name": {"type": "string", "minLength": 1, "pattern": r"^[A-Za-z0-9_.\-]+$"},
+    "name": {"type": "string", "minLength": 1, "pattern": r"^[A-Za-z0-9_.~\-]+$"},
     "seed": {"type": "integer", "minimum": 0, "maximum": 2**63 - 1},
     "lattice": _obj({
         "rings": {"type": "integer", "minimum": 2, "maximum": 200},

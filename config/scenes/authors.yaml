@@ -1,7 +1,8 @@
 # The authors' exact energy: Meyer mixed areas and the unsmoothed elastic term with the rest
 # shape kept coaxial with M (co-rotating).
-# Both have kinks that stall a gradient method near the round-off floor; the relaxation
-# tolerance is therefore looser than the default's.
+# Both have kinks that stall a gradient method near the round-off floor, so the relaxation
+# tolerance is looser than the default's; without the fan barrier, exact relaxation follows
+# the soft modes until a wall collapses and the run stops (it says where).
 name: authors
 seed: 1
 lattice:
@@ -12,7 +13,10 @@ mechanics:
   mixed_area: meyer
   gap_smoothing: 0.0
   rest_frame: coaxial
+  barrier_stiffness: 0.0
 growth:
+  stress: authors       # sigma = mu A (M - M0) / tr M0 in the feedback
+  driver: strain        # dM0/dt = k (M - M0) / tr M0
   kappa_f: 0.5
   kappa_s: 0.1
   eta: 8.0

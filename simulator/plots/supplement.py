@@ -1,0 +1,452 @@
+"""Figures of the supplementary material that plot simulation output (curves, 3D fields).
+
+Conventions as in :mod:`simulator.plots.main`: every function takes ``runs`` (grid name ->
+list of RunData) and ``params`` and returns ``(figure, tidy DataFrame of the plotted
+numbers)``. Curves against the tissue area A_T use the common grid of
+``params["figures"]``; a run that ends before the end of that grid (stopped, or out of
+steps) is not extrapolated and is named on the panel.
+"""
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from .. import analysis
+from . import render
+from .common import REGION_COLOURS, REGION_NAMES, colours, curves, grid, plot_band, run_where, stopped_note
+
+AT = "tissue area $A_T$"
+
+
+# ----------------------------------------------------------------------------- helpers
+
+def _seed(r) -> int:
+    return int(r.scene.get("seed", 0))
+
+
+def _end_area(r) -> float:
+    return float(r.summary["area_total"].max())
+
+
+def _short_note(ax, runs, params, name=lambda r: f"$\\eta$={r.eta:g}", y=0.98):
+    """Name on the panel the runs that stopped, or that ran out of steps before the end
+    of the A_T grid (their curves end early)."""
+    stop = params["figures"]["area_stop"]
+    bad = [r for r in runs if r.stopped_early or _end_area(r) < stop - 1e-9]
+    if bad:
+        txt = "; ".join(f"{name(r)} {'stopped' if r.stopped_early else 'ends'} at $A_T$={_end_area(r):.1f}"
+                        for r in bad)
+        ax.text(0.02, y, txt, transform=ax.transAxes, va="top", fontsize=5.5, color="0.4")
+
+
+def _rates_label(kf, ks) -> str:
+    return f"$\\kappa_f$={kf:g}, $\\kappa_s$={ks:g}"
+
+
+def _edges(polys):
+    """Undirected walls -> the cells using them."""
+    out: dict = {}
+    for c, p in enumerate(polys):
+        for a, b in zip(p, np.roll(p, -1)):
+            out.setdefault((min(a, b), max(a, b)), []).append(c)
+    return out
+
+
+def _rim_cells(polys) -> np.ndarray:
+    """Cells with a vertex on the outer (fixed) edge of the tissue."""
+    rim_v = {v for e, cs in _edges(polys).items() if len(cs) == 1 for v in e}
+    return np.array([any(int(v) in rim_v for v in p) for p in polys])
+
+
+def _edge_neighbours(polys, cell) -> list[int]:
+    """Cells sharing a wall (two vertices) with ``cell``."""
+    out = set()
+    for cs in _edges(polys).values():
+        if cell in cs:
+            out.update(cs)
+    out.discard(cell)
+    return sorted(out)
+
+
+def _centroids(X, polys) -> np.ndarray:
+    return np.array([X[p].mean(axis=0) for p in polys])
+
+
+def _at(r, step):
+    s = r.summary.set_index("step")
+    return float(s.loc[step, "area_total"]), float(s.loc[step, "time"])
+
+
+def _time_band(runs, column):
+    """Replicate mean and sd of ``column`` against time (common time range)."""
+    if len(runs) == 1:
+        s = runs[0].summary
+        return pd.DataFrame({"time": s["time"].to_numpy(), column: s[column].to_numpy(),
+                             f"{column}_sd": 0.0, "replicates": 1})
+    t_end = min(r.summary["time"].max() for r in runs)
+    t = np.sort(np.unique(np.concatenate([r.summary["time"].to_numpy() for r in runs])))
+    t = t[t <= t_end]
+    ys = np.array([np.interp(t, r.summary["time"], r.summary[column]) for r in runs])
+    return pd.DataFrame({"time": t, column: ys.mean(0), f"{column}_sd": ys.std(0, ddof=1),
+                         "replicates": len(runs)})
+
+
+# ----------------------------------------------------------------------------- S: exponential fits
+
+def varyfkexponentialfit(runs, params):
+    """Mean cell area against time, (a) primordium, (b) meristem, colour = kappa_f, with
+    the fitted exponential A0 exp(kappa* t) of every run dashed."""
+    rs = runs["rg_sweep"]
+    ks = params["grids"]["rg_sweep"]["kappa_s"]
+    kfs = sorted({r.rates[0] for r in rs})
+    cmap = plt.get_cmap("plasma")
+    norm = plt.Normalize(min(kfs), max(kfs) if max(kfs) > min(kfs) else min(kfs) + 1)
+    fig, axes = plt.subplots(1, 2, figsize=(7.4, 2.9))
+    rows = []
+    panels = [("mean_area_primordium", "primordium", r"$\langle A_P\rangle_c$", "(a) primordium cells"),
+              ("mean_area_meristem", "meristem", r"$\langle A_M\rangle_c$", "(b) meristem cells")]
+    for ax, (col, reg, yl, title) in zip(axes, panels):
+        for kf in kfs:
+            group = [r for r in rs if abs(r.rates[0] - kf) < 1e-12]
+            c = cmap(norm(kf))
+            band = _time_band(group, col)
+            ax.plot(band["time"], band[col], color=c, lw=1.6)
+            if len(group) > 1:
+                ax.fill_between(band["time"], band[col] - band[f"{col}_sd"], band[col] + band[f"{col}_sd"],
+                                color=c, alpha=0.2, lw=0)
+            for r in group:
+                t = r.summary["time"].to_numpy()
+                A = r.summary[col].to_numpy()
+                A0, k = analysis.fit_exponential(t, A)
+                fit = A0 * np.exp(k * t)
+                ax.plot(t, fit, color="k", ls="--", lw=0.8)
+                rows.append(pd.DataFrame({"region": reg, "kappa_f": kf, "kappa_s": r.rates[1], "seed": _seed(r),
+                                          "time": t, "mean_area": A, "fit": fit, "A0": A0, "kappa_star": k}))
+                ax.text(t[-1], fit[-1], f" $\\kappa^*$={k:.3f}", fontsize=5.5, color=c, va="center", ha="left")
+        ax.set_xlabel("time $t$")
+        ax.set_ylabel(yl)
+        ax.set_title(title)
+        ax.margins(x=0.18)
+    axes[1].plot([], [], color="0.3", lw=1.6, label="simulation")
+    axes[1].plot([], [], color="k", ls="--", lw=0.8, label="fit $A_0 e^{\\kappa^* t}$")
+    axes[1].legend(loc="upper left")
+    sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
+    fig.colorbar(sm, ax=axes, label=f"$\\kappa_f$ ($\\kappa_s$ = {ks:g})")
+    stopped_note(axes[0], rs)
+    return fig, pd.concat(rows, ignore_index=True)
+
+
+# ----------------------------------------------------------------------------- S: equal r_g
+
+def growthRationChangeComparision(runs, params):
+    """Height against A_T for two rate pairs with the same input ratio: (a) set rg9.6,
+    (b) set rg4.8; the legend gives the input rates and each run's fitted r_g."""
+    fig, axes = plt.subplots(1, 2, figsize=(7.2, 2.9), sharey=True)
+    out = []
+    for ax, name, t in zip(axes, ("equal_rg9.6", "equal_rg4.8"), "ab"):
+        rs = runs[name]
+        df = curves(rs, params, ["height"], key=lambda r: r.rates)
+        fits = {}
+        for r in rs:
+            fits.setdefault(r.rates, []).append(analysis.growth_ratio(r.summary)["r_g"])
+        pairs = sorted(df["key"].unique())
+        for (kf, ks), c, ls in zip(pairs, ["C0", "C3", "C2", "C1"], ["-", "--", ":", "-."]):
+            rg = np.mean(fits[(kf, ks)])
+            sub = df[df["key"] == (kf, ks)]
+            plot_band(ax, sub, "height", color=c, ls=ls,
+                      label=f"{_rates_label(kf, ks)} ($\\kappa_f/\\kappa_s$={kf / ks:.3g}); fitted $r_g$={rg:.2f}")
+            out.append(sub.drop(columns="key").assign(set=name, kappa_f=kf, kappa_s=ks, r_g_fitted=rg,
+                                                      r_g_fitted_sd=np.std(fits[(kf, ks)])))
+        ax.set_xlabel(AT)
+        ax.set_title(f"({t}) set {name.split('_')[1].replace('rg', '$r_g$ ')}")
+        ax.legend(fontsize=5.5, loc="upper left")
+        _short_note(ax, rs, params, name=lambda r: _rates_label(*r.rates), y=0.75)
+    axes[0].set_ylabel("height $h$")
+    fig.tight_layout()
+    return fig, pd.concat(out, ignore_index=True)
+
+
+# ----------------------------------------------------------------------------- S: bending
+
+def varyBending(runs, params):
+    """Height against A_T for each bending stiffness mu_b, eta = 0 (solid) and
+    eta = feedback_eta (dashed)."""
+    rs = runs["bending"]
+    fe = params["figures"]["feedback_eta"]
+    df = curves(rs, params, ["height"], key=lambda r: (float(r.scene["mechanics"]["mu_b"]), r.eta))
+    mubs = sorted({k[0] for k in df["key"]})
+    etas = sorted({k[1] for k in df["key"]})
+    cols = dict(zip(mubs, colours(len(mubs), "cividis")))
+    fig, ax = plt.subplots(figsize=(3.9, 3.1))
+    for mb in mubs:
+        for e in etas:
+            sub = df[df["key"] == (mb, e)]
+            if len(sub):
+                plot_band(ax, sub, "height", color=cols[mb], ls="--" if e == fe else ("-" if e == 0 else ":"),
+                          label=f"$\\mu_b$={mb:g}, $\\eta$={e:g}")
+    ax.set_xlabel(AT)
+    ax.set_ylabel("height $h$")
+    ax.legend(fontsize=6, loc="lower right")
+    _short_note(ax, rs, params, name=lambda r: f"$\\mu_b$={r.scene['mechanics']['mu_b']:g}, $\\eta$={r.eta:g}")
+    kf, ks = rs[0].rates
+    ax.set_title(f"{_rates_label(kf, ks)}", fontsize=8)
+    out = df.assign(mu_b=[k[0] for k in df["key"]], eta=[k[1] for k in df["key"]]).drop(columns="key")
+    return fig, out
+
+
+# ----------------------------------------------------------------------------- S: roundness
+
+def cellroundness(runs, params):
+    """Roundness 2 sqrt(pi A)/C of primordium, boundary and meristem cells (region means)
+    against eta: (a) at the largest A_T every run reaches (at most the end of the grid),
+    (b) averaged over the A_T grid up to that area."""
+    import seaborn as sns
+
+    rs = runs["eta_rg4.8"]
+    g = grid(params)
+    a_star = min(float(g[-1]), min(_end_area(r) for r in rs))
+    gg = np.r_[g[g < a_star], a_star]
+    cols = [f"roundness_{REGION_NAMES[k]}" for k in (2, 1, 0)]
+    rows = []
+    for r in rs:
+        d = analysis.on_area_grid(r.summary, gg, cols)
+        for k in (2, 1, 0):
+            c = f"roundness_{REGION_NAMES[k]}"
+            base = {"eta": r.eta, "seed": _seed(r), "kappa_f": r.rates[0], "kappa_s": r.rates[1],
+                    "region": REGION_NAMES[k]}
+            rows.append({**base, "measure": "at_area", "area_total": a_star, "roundness": float(d[c].iloc[-1])})
+            rows.append({**base, "measure": "mean_over_growth", "area_total": np.nan,
+                         "area_from": float(gg[0]), "area_to": a_star, "roundness": float(np.nanmean(d[c]))})
+    data = pd.DataFrame(rows)
+    fig, axes = plt.subplots(1, 2, figsize=(6.6, 2.9), sharey=True)
+    palette = {REGION_NAMES[k]: REGION_COLOURS[k] for k in (2, 1, 0)}
+    order = [REGION_NAMES[k] for k in (2, 1, 0)]
+    for ax, m, yl, t in zip(axes, ("at_area", "mean_over_growth"),
+                            (f"roundness $R$ at $A_T$ = {a_star:.1f}",
+                             f"roundness $R$, mean over $A_T$ = {gg[0]:.0f}-{a_star:.1f}"), "ab"):
+        sub = data[data["measure"] == m]
+        sns.pointplot(data=sub, x="eta", y="roundness", hue="region", hue_order=order, palette=palette,
+                      errorbar="sd", markers="o", linestyles="-", dodge=0.15, ax=ax,
+                      markeredgecolor="0.2", markeredgewidth=0.5)
+        ax.set_xlabel("$\\eta$")
+        ax.set_ylabel(yl)
+        ax.set_title(f"({t})")
+        if ax.get_legend():
+            ax.get_legend().remove()
+    axes[0].legend(*axes[0].get_legend_handles_labels(), fontsize=6.5, title=None)
+    axes[1].tick_params(labelleft=True)
+    kf, ks = rs[0].rates
+    fig.suptitle(_rates_label(kf, ks), fontsize=8)
+    _short_note(axes[1], rs, params, y=0.12)
+    fig.tight_layout()
+    return fig, data
+
+
+# ----------------------------------------------------------------------------- S: Poisson ratio
+
+def varyPoissonRatio(runs, params):
+    """nu > 0 (lambda from the runs), for each eta against A_T: (a) boundary radial and
+    orthoradial stress, (b) growth, (c) boundary area, (d) height."""
+    rs = runs["poisson"]
+    cols = ["boundary_stress_radial", "boundary_stress_orthoradial", "boundary_growth_radial",
+            "boundary_growth_orthoradial", "area_boundary", "height"]
+    df = curves(rs, params, cols)
+    etas = sorted(df["key"].unique())
+    cc = colours(len(etas))
+    fig, axes = plt.subplots(2, 2, figsize=(6.8, 5.2))
+    a, b, c, d = axes.ravel()
+    for e, col in zip(etas, cc):
+        sub = df[df["key"] == e]
+        plot_band(a, sub, "boundary_stress_orthoradial", color=col, label=f"$\\eta$={e:g}")
+        plot_band(a, sub, "boundary_stress_radial", color=col, ls="--")
+        plot_band(b, sub, "boundary_growth_orthoradial", color=col)
+        plot_band(b, sub, "boundary_growth_radial", color=col, ls="--")
+        plot_band(c, sub, "area_boundary", color=col)
+        plot_band(d, sub, "height", color=col, label=f"$\\eta$={e:g}")
+    a.axhline(0, color="0.6", lw=0.6)
+    a.set_ylabel(r"$\langle\sigma\rangle_c$ (solid: $\sigma_o$, dashed: $\sigma_r$)")
+    b.set_ylabel(r"$\langle g\rangle_c$ (solid: $g_o$, dashed: $g_r$)")
+    c.set_ylabel("boundary area")
+    d.set_ylabel("height $h$")
+    for ax, t in zip(axes.ravel(), "abcd"):
+        ax.set_xlabel(AT)
+        ax.set_title(f"({t})")
+    a.legend(fontsize=6)
+    lam = float(rs[0].scene["mechanics"]["lam"])
+    mu = float(rs[0].scene["mechanics"].get("mu", 1.0))
+    nu = lam / (2 * mu + lam)        # inverse of lam = 2 mu nu / (1 - nu)
+    kf, ks = rs[0].rates
+    fig.suptitle(f"$\\nu$ = {nu:.3g} ($\\lambda$ = {lam:.3g}, $\\mu$ = {mu:g}), {_rates_label(kf, ks)}", fontsize=8)
+    _short_note(c, rs, params)
+    fig.tight_layout()
+    return fig, df.rename(columns={"key": "eta"}).assign(lam=lam, nu=nu)
+
+
+# ----------------------------------------------------------------------------- primordium vs control
+
+def primiordia_nonprimiordia_ChangeComparision(runs, params):
+    """(a) top-down view of the initial dome: primordium (green) and the control patch
+    (magenta: cell nearest the primordium top mirrored through the summit, plus its
+    neighbours); (b) height of both against A_T (eta = 0)."""
+    kf, ks = params["grids"]["eta_sweep"]["rates"]["rg4.8"]
+    rs = run_where(runs["eta_rg4.8"], kappa_f=kf, kappa_s=ks, eta=0.0)
+    r = rs[0]
+    X, polys, region = r.mesh(0)
+    C = _centroids(X, polys)
+    prim = np.nonzero(region == 2)[0]
+    top = int(prim[np.argmin(np.linalg.norm(C[prim, :2] - C[prim, :2].mean(0), axis=1))])
+    mirror = -C[top, :2]
+    ctrl = int(np.argmin(np.linalg.norm(C[:, :2] - mirror, axis=1)))
+    patch = [ctrl] + _edge_neighbours(polys, ctrl)
+    face = np.full((len(polys), 4), (0.92, 0.92, 0.92, 1.0))
+    face[region == 2] = plt.matplotlib.colors.to_rgba("#31a354")
+    face[patch] = plt.matplotlib.colors.to_rgba("#dd3497")
+    fig, axes = plt.subplots(1, 2, figsize=(7.0, 3.0), gridspec_kw={"width_ratios": [1, 1.25]})
+    render.topdown(axes[0], X, polys, face, title="(a) initial dome, top-down")
+    axes[0].plot(*C[top, :2], "k+", ms=6)
+    axes[0].plot(*C[ctrl, :2], "kx", ms=5)
+    from matplotlib.patches import Patch
+
+    axes[0].legend(handles=[Patch(facecolor="#31a354", edgecolor="0.3", label="primordium"),
+                            Patch(facecolor="#dd3497", edgecolor="0.3", label="non-primordial patch")],
+                   loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=2, fontsize=6)
+    df = curves(rs, params, ["height", "height_control"], key=lambda q: q.eta)
+    plot_band(axes[1], df, "height", color="#31a354", label="primordium $h$")
+    plot_band(axes[1], df, "height_control", color="#dd3497", label="non-primordial patch $h$")
+    axes[1].set_xlabel(AT)
+    axes[1].set_ylabel("height $h$")
+    axes[1].set_title(f"(b) {_rates_label(kf, ks)}, $\\eta$ = 0")
+    axes[1].legend(fontsize=6.5)
+    _short_note(axes[1], rs, params, y=0.8)
+    fig.tight_layout()
+    shape = pd.DataFrame({"panel": "a", "cell": np.arange(len(polys)), "region": region,
+                          "patch": np.where(region == 2, "primordium", "other"),
+                          "centroid_x": C[:, 0], "centroid_y": C[:, 1]})
+    shape.loc[patch, "patch"] = "control"
+    shape["marker"] = ""
+    shape.loc[top, "marker"] = "top"
+    shape.loc[ctrl, "marker"] = "control_centre"
+    curve = df.drop(columns="key").assign(panel="b", eta=0.0)
+    return fig, pd.concat([shape, curve], ignore_index=True)
+
+
+# ----------------------------------------------------------------------------- Gaussian curvature
+
+def _cells_rim(r):
+    X, polys, region = r.mesh(0)
+    return _rim_cells(polys)
+
+
+def gaussiancurvature(runs, params):
+    """(a), (b) Gaussian curvature per cell at the final A_T for eta = 0 and feedback_eta
+    (cells on the fixed rim greyed: their curvature is the rim artefact); (c) mean over the
+    boundary cells off the rim against A_T for each eta."""
+    f = params["figures"]
+    rs = runs["eta_rg4.8"]
+    kf, ks = params["grids"]["eta_sweep"]["rates"]["rg4.8"]
+    e0 = run_where(rs, kappa_f=kf, kappa_s=ks, eta=0.0)[0]
+    e8 = run_where(rs, kappa_f=kf, kappa_s=ks, eta=f["feedback_eta"])[0]
+    shown = []
+    for r in (e0, e8):
+        step = r.step_at_area(f["area_stop"])
+        X, polys, region = r.mesh(step)
+        rim = _rim_cells(polys)
+        K = r.cells_at(step).set_index("cell")["gaussian_curvature"].reindex(range(len(polys))).to_numpy()
+        shown.append((r, step, X, polys, region, rim, K))
+    allK = np.concatenate([np.where(s[5], np.nan, s[6]) for s in shown])
+    m = float(np.nanmax(np.abs(allK)))
+    fig = plt.figure(figsize=(9.4, 3.0))
+    rows = []
+    sm = None
+    for i, (r, step, X, polys, region, rim, K) in enumerate(shown):
+        ax = fig.add_subplot(1, 3, i + 1, projection="3d")
+        faces, sm = render.field_colours(np.where(rim, np.nan, K), cmap="RdBu_r", vmin=-m, vmax=m)
+        render.tissue3d(ax, X, polys, faces)
+        A, _ = _at(r, step)
+        ax.set_title(f"({'ab'[i]}) $\\eta$ = {r.eta:g}, $A_T$ = {A:.1f}")
+        rows.append(pd.DataFrame({"panel": "ab"[i], "eta": r.eta, "step": step, "area_total": A,
+                                  "cell": np.arange(len(polys)), "region": region, "rim": rim,
+                                  "gaussian_curvature": K}))
+    cb = fig.colorbar(sm, ax=fig.axes[:2], shrink=0.6, pad=0.02, location="bottom")
+    cb.set_label("Gaussian curvature $K$ (grey: cells on the fixed rim)")
+    ax = fig.add_subplot(1, 3, 3)
+    g = grid(params)
+    etas = sorted({r.eta for r in rs})
+    cc = dict(zip(etas, colours(len(etas))))
+    frames = {}
+    for r in rs:
+        rim = _cells_rim(r)
+        c = r.cells
+        b = c[(c["region"] == 1) & ~rim[c["cell"].to_numpy()]].groupby("step")["gaussian_curvature"].mean()
+        s = r.summary.set_index("step").join(b.rename("K_boundary_off_rim")).reset_index()
+        frames.setdefault(r.eta, []).append(analysis.on_area_grid(s, g, ["K_boundary_off_rim"]))
+    out = []
+    for e in etas:
+        band = analysis.replicate_band(frames[e])
+        band["replicates"] = len(frames[e])
+        plot_band(ax, band, "K_boundary_off_rim", color=cc[e], label=f"$\\eta$={e:g}")
+        out.append(band.assign(panel="c", eta=e))
+    ax.axhline(0, color="0.6", lw=0.6)
+    ax.set_xlabel(AT)
+    ax.set_ylabel(r"$\langle K\rangle_c$, boundary cells off the rim")
+    ax.set_title("(c)")
+    ax.legend(fontsize=6.5)
+    _short_note(ax, rs, params, y=0.12)
+    fig.subplots_adjust(left=0.02, right=0.98, wspace=0.35, bottom=0.3)
+    return fig, pd.concat(rows + out, ignore_index=True)
+
+
+# ----------------------------------------------------------------------------- stiffness modulation
+
+def _stiffness_means(r):
+    """Per-cell mean over all recorded steps of E~ orthoradial and radial."""
+    return r.cells.groupby("cell")[["stiffness_orthoradial", "stiffness_radial"]].mean()
+
+
+def _stiffness_figure(runs, params, eta):
+    rs = runs["eta_rg4.8"]
+    f = params["figures"]
+    kf, ks = params["grids"]["eta_sweep"]["rates"]["rg4.8"]
+    both = [run_where(rs, kappa_f=kf, kappa_s=ks, eta=e)[0] for e in (0.0, f["feedback_eta"])]
+    means = {id(r): _stiffness_means(r) for r in both}
+    m = max(float(np.nanmax(np.abs(v.to_numpy()))) if np.isfinite(v.to_numpy()).any() else 0.0
+            for v in means.values())
+    m = m if m > 0 else 1.0
+    r = run_where(rs, kappa_f=kf, kappa_s=ks, eta=eta)[0]
+    step = int(r.shape_steps[-1])
+    X, polys, region = r.mesh(step)
+    E = means[id(r)].reindex(range(len(polys)))
+    A, _ = _at(r, step)
+    fig = plt.figure(figsize=(7.0, 3.3))
+    rows = []
+    for i, (col, sym) in enumerate((("stiffness_orthoradial", "o"), ("stiffness_radial", "r"))):
+        ax = fig.add_subplot(1, 2, i + 1, projection="3d")
+        v = E[col].to_numpy()
+        faces, sm = render.field_colours(v, cmap="RdBu_r", vmin=-m, vmax=m)
+        render.tissue3d(ax, X, polys, faces)
+        ax.set_title(f"({'ab'[i]}) orthoradial $\\tilde E_o$" if sym == "o" else f"({'ab'[i]}) radial $\\tilde E_r$")
+        cb = fig.colorbar(sm, ax=ax, shrink=0.55, pad=0.08, location="bottom")
+        cb.set_label(f"$\\langle\\tilde E_{sym}\\rangle$ (mean over steps)")
+        b = v[region == 1]
+        ax.text2D(0.02, 0.02, f"boundary mean {np.nanmean(b):+.2f}, range [{np.nanmin(v):.2f}, {np.nanmax(v):.2f}]",
+                  transform=ax.transAxes, fontsize=5.5, color="0.3")
+        rows.append(pd.DataFrame({"panel": "ab"[i], "direction": col.split("_")[1], "eta": r.eta,
+                                  "kappa_f": kf, "kappa_s": ks, "mesh_step": step, "area_total": A,
+                                  "steps_averaged": int(r.cells["step"].nunique()), "colour_limit": m,
+                                  "cell": np.arange(len(polys)), "region": region, "E_tilde_mean": v}))
+    fig.suptitle(f"{_rates_label(kf, ks)}, $\\eta$ = {r.eta:g}; shape at $A_T$ = {A:.1f} "
+                 f"(grey: undefined, top cell); colour scale shared with $\\eta$ = "
+                 f"{[q.eta for q in both if q is not r][0]:g}", fontsize=7)
+    stopped_note(fig.axes[0], [r])
+    return fig, pd.concat(rows, ignore_index=True)
+
+
+def stiffnessReorganisationn8(runs, params):
+    """E~ orthoradial and radial per cell, averaged over growth, eta = feedback_eta."""
+    return _stiffness_figure(runs, params, params["figures"]["feedback_eta"])
+
+
+def stiffnessReorganisationn0(runs, params):
+    """The same for eta = 0."""
+    return _stiffness_figure(runs, params, 0.0)

@@ -1,0 +1,100 @@
+"""The small CI pipeline, end to end (run by .ci/run after the unit tests).
+
+1. `snakemake -j2 all --configfile config/ci.yaml` from scratch: every figure, both tables,
+   the claims.
+2. Its Table S2 and claims numbers are compared with the references committed in
+   tests/data/ci_reference/ (tolerances below, stated per quantity).
+3. Every simulation is run again with the same seeds; the run tables must be identical.
+
+Prints one line per check and a closing 'N passed, M failed' line; exits non-zero on a
+failure. `--update-reference` rewrites the references from the current results instead.
+"""
+from __future__ import annotations
+
+import argparse
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[2]
+REF = ROOT / "tests/data/ci_reference"
+RUNS = ROOT / "results/runs/ci"
+# Same code, same seeds, same machine kind: the numbers should agree to round-off. The
+# tolerances allow for a different BLAS/CPU summation order, not for a different result.
+RTOL_TABLE = 1e-6
+RTOL_CLAIMS = 1e-6
+
+
+def snakemake(*args) -> float:
+    t = time.perf_counter()
+    cmd = [sys.executable, "-m", "snakemake", "-j2", "--configfile", "config/ci.yaml", *args]
+    res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    if res.returncode != 0:
+        print(res.stdout[-3000:], res.stderr[-6000:], sep="\n")
+        raise SystemExit(f"snakemake {' '.join(args)} failed")
+    return time.perf_counter() - t
+
+
+def numbers(text: str) -> np.ndarray:
+    import re
+
+    return np.array([float(x) for x in re.findall(r"-?\d+\.?\d*(?:e-?\d+)?", str(text))])
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--update-reference", action="store_true")
+    args = ap.parse_args()
+    checks: list[tuple[str, bool, str]] = []
+    for d in ("results/runs/ci", "results/figures", "results/tables", "results/claims.csv"):
+        p = ROOT / d
+        shutil.rmtree(p, ignore_errors=True) if p.is_dir() else p.unlink(missing_ok=True)
+    seconds = snakemake("all")
+    print(f"ci pipeline: snakemake all took {seconds:.0f} s")
+    figs = sorted((ROOT / "results/figures").glob("*.png"))
+    checks.append(("every figure rendered", len(figs) == 25, f"{len(figs)} PNGs"))
+    t2 = pd.read_csv(ROOT / "results/tables/table_s2.csv")
+    cl = pd.read_csv(ROOT / "results/claims.csv")
+    if args.update_reference:
+        REF.mkdir(parents=True, exist_ok=True)
+        t2.to_csv(REF / "table_s2.csv", index=False)
+        cl.to_csv(REF / "claims.csv", index=False)
+        print(f"references written to {REF}")
+        return 0
+    r2 = pd.read_csv(REF / "table_s2.csv")
+    ok = len(t2) == len(r2) and np.allclose(t2["r_g"], r2["r_g"], rtol=RTOL_TABLE, atol=0) and \
+        np.allclose(t2["kappa_star_f"], r2["kappa_star_f"], rtol=RTOL_TABLE, atol=0)
+    checks.append(("Table S2 r_g and kappa* match the reference (rtol 1e-6)", ok,
+                   f"r_g {t2['r_g'].round(4).tolist()} vs {r2['r_g'].round(4).tolist()}"))
+    rc = pd.read_csv(REF / "claims.csv")
+    same_verdicts = list(cl["pass"]) == list(rc["pass"])
+    checks.append(("claims: same verdicts as the reference", same_verdicts,
+                   f"{int(cl['pass'].sum())} of {len(cl)} hold (reference {int(rc['pass'].sum())})"))
+    close = all(len(numbers(a)) == len(numbers(b)) and np.allclose(numbers(a), numbers(b), rtol=RTOL_CLAIMS,
+                                                                    atol=1e-12, equal_nan=True)
+                for a, b in zip(cl["measured"], rc["measured"]))
+    checks.append(("claims: measured numbers match the reference (rtol 1e-6)", close, ""))
+    # determinism: rerun every simulation with the same seeds
+    first = {d.name: pd.read_parquet(d / "tissue.parquet") for d in RUNS.iterdir()}
+    cells_first = {d.name: pd.read_parquet(d / "cells.parquet") for d in RUNS.iterdir()}
+    shutil.rmtree(RUNS)
+    snakemake("all")
+    identical = all(pd.read_parquet(RUNS / k / "tissue.parquet").drop(columns=["seconds"]).equals(v.drop(columns=["seconds"]))
+                    and pd.read_parquet(RUNS / k / "cells.parquet").equals(cells_first[k]) for k, v in first.items())
+    checks.append(("a second run with the same seeds gives identical tables", identical, f"{len(first)} runs"))
+    t2b = pd.read_csv(ROOT / "results/tables/table_s2.csv")
+    checks.append(("a second run gives an identical Table S2", t2b.equals(t2), ""))
+    passed = sum(ok for _, ok, _ in checks)
+    for name, ok, detail in checks:
+        print(f"{'PASS' if ok else 'FAIL'}  {name}  {detail}")
+    print(f"ci-pipeline: {passed} passed, {len(checks) - passed} failed")
+    return 0 if passed == len(checks) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
