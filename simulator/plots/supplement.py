@@ -40,6 +40,16 @@ def _short_note(ax, runs, params, name=lambda r: f"$\\eta$={r.eta:g}", y=0.98):
         ax.text(0.02, y, txt, transform=ax.transAxes, va="top", fontsize=5.5, color="0.4")
 
 
+def _curves_by(runs, params, columns, key, names) -> pd.DataFrame:
+    """:func:`curves` grouped by a tuple key, one column per key component (``names``)."""
+    groups: dict = {}
+    for r in runs:
+        groups.setdefault(key(r), []).append(r)
+    out = [curves(rs, params, columns, key=lambda r: 0).drop(columns="key").assign(**dict(zip(names, k)))
+           for k, rs in sorted(groups.items())]
+    return pd.concat(out, ignore_index=True)
+
+
 def _rates_label(kf, ks) -> str:
     return f"$\\kappa_f$={kf:g}, $\\kappa_s$={ks:g}"
 
@@ -67,6 +77,21 @@ def _edge_neighbours(polys, cell) -> list[int]:
             out.update(cs)
     out.discard(cell)
     return sorted(out)
+
+
+def _outline(ax, X, polys, inside, color, lw=1.1):
+    """Draw in 3D the walls between cells with ``inside`` and cells without."""
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
+    segs = [X[list(e)] for e, cs in _edges(polys).items()
+            if len(cs) == 2 and inside[cs[0]] != inside[cs[1]]]
+    ax.add_collection3d(Line3DCollection(segs, colors=color, linewidths=lw))
+
+
+def _region_outlines(ax, X, polys, region):
+    """Primordium outline (green) and the outer edge of the boundary ring (black)."""
+    _outline(ax, X, polys, region == 2, "#31a354")
+    _outline(ax, X, polys, region >= 1, "k")
 
 
 def _centroids(X, polys) -> np.ndarray:
@@ -111,26 +136,26 @@ def varyfkexponentialfit(runs, params):
             group = [r for r in rs if abs(r.rates[0] - kf) < 1e-12]
             c = cmap(norm(kf))
             band = _time_band(group, col)
-            ax.plot(band["time"], band[col], color=c, lw=1.6)
-            if len(group) > 1:
-                ax.fill_between(band["time"], band[col] - band[f"{col}_sd"], band[col] + band[f"{col}_sd"],
-                                color=c, alpha=0.2, lw=0)
+            fitted = []
             for r in group:
                 t = r.summary["time"].to_numpy()
                 A = r.summary[col].to_numpy()
                 A0, k = analysis.fit_exponential(t, A)
                 fit = A0 * np.exp(k * t)
-                ax.plot(t, fit, color="k", ls="--", lw=0.8)
+                ax.plot(t, fit, color="k", ls="--", lw=0.8, zorder=3)
+                fitted.append(k)
                 rows.append(pd.DataFrame({"region": reg, "kappa_f": kf, "kappa_s": r.rates[1], "seed": _seed(r),
                                           "time": t, "mean_area": A, "fit": fit, "A0": A0, "kappa_star": k}))
-                ax.text(t[-1], fit[-1], f" $\\kappa^*$={k:.3f}", fontsize=5.5, color=c, va="center", ha="left")
+            ax.plot(band["time"], band[col], color=c, lw=1.8,
+                    label=f"$\\kappa_f$={kf:g}: $\\kappa^*$={np.mean(fitted):.2e}")
+            if len(group) > 1:
+                ax.fill_between(band["time"], band[col] - band[f"{col}_sd"], band[col] + band[f"{col}_sd"],
+                                color=c, alpha=0.2, lw=0)
+        ax.plot([], [], color="k", ls="--", lw=0.8, label="fit $A_0 e^{\\kappa^* t}$")
         ax.set_xlabel("time $t$")
         ax.set_ylabel(yl)
         ax.set_title(title)
-        ax.margins(x=0.18)
-    axes[1].plot([], [], color="0.3", lw=1.6, label="simulation")
-    axes[1].plot([], [], color="k", ls="--", lw=0.8, label="fit $A_0 e^{\\kappa^* t}$")
-    axes[1].legend(loc="upper left")
+        ax.legend(loc="upper left", fontsize=6)
     sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
     fig.colorbar(sm, ax=axes, label=f"$\\kappa_f$ ($\\kappa_s$ = {ks:g})")
     stopped_note(axes[0], rs)
@@ -146,20 +171,20 @@ def growthRationChangeComparision(runs, params):
     out = []
     for ax, name, t in zip(axes, ("equal_rg9.6", "equal_rg4.8"), "ab"):
         rs = runs[name]
-        df = curves(rs, params, ["height"], key=lambda r: r.rates)
+        df = _curves_by(rs, params, ["height"], lambda r: r.rates, ("kappa_f", "kappa_s"))
         fits = {}
         for r in rs:
             fits.setdefault(r.rates, []).append(analysis.growth_ratio(r.summary)["r_g"])
-        pairs = sorted(df["key"].unique())
+        pairs = sorted(set(zip(df["kappa_f"], df["kappa_s"])))
         for (kf, ks), c, ls in zip(pairs, ["C0", "C3", "C2", "C1"], ["-", "--", ":", "-."]):
             rg = np.mean(fits[(kf, ks)])
-            sub = df[df["key"] == (kf, ks)]
+            sub = df[(df["kappa_f"] == kf) & (df["kappa_s"] == ks)]
             plot_band(ax, sub, "height", color=c, ls=ls,
                       label=f"{_rates_label(kf, ks)} ($\\kappa_f/\\kappa_s$={kf / ks:.3g}); fitted $r_g$={rg:.2f}")
-            out.append(sub.drop(columns="key").assign(set=name, kappa_f=kf, kappa_s=ks, r_g_fitted=rg,
+            out.append(sub.assign(set=name, r_g_fitted=rg,
                                                       r_g_fitted_sd=np.std(fits[(kf, ks)])))
         ax.set_xlabel(AT)
-        ax.set_title(f"({t}) set {name.split('_')[1].replace('rg', '$r_g$ ')}")
+        ax.set_title(f"({t}) the paper's $r_g$ = {name.split('_rg')[1]} pair (set {name})", fontsize=8)
         ax.legend(fontsize=5.5, loc="upper left")
         _short_note(ax, rs, params, name=lambda r: _rates_label(*r.rates), y=0.75)
     axes[0].set_ylabel("height $h$")
@@ -174,14 +199,14 @@ def varyBending(runs, params):
     eta = feedback_eta (dashed)."""
     rs = runs["bending"]
     fe = params["figures"]["feedback_eta"]
-    df = curves(rs, params, ["height"], key=lambda r: (float(r.scene["mechanics"]["mu_b"]), r.eta))
-    mubs = sorted({k[0] for k in df["key"]})
-    etas = sorted({k[1] for k in df["key"]})
-    cols = dict(zip(mubs, colours(len(mubs), "cividis")))
+    df = _curves_by(rs, params, ["height"], lambda r: (float(r.scene["mechanics"]["mu_b"]), r.eta), ("mu_b", "eta"))
+    mubs = sorted(df["mu_b"].unique())
+    etas = sorted(df["eta"].unique())
+    cols = {mb: f"C{i}" for i, mb in enumerate(mubs)}
     fig, ax = plt.subplots(figsize=(3.9, 3.1))
     for mb in mubs:
         for e in etas:
-            sub = df[df["key"] == (mb, e)]
+            sub = df[(df["mu_b"] == mb) & (df["eta"] == e)]
             if len(sub):
                 plot_band(ax, sub, "height", color=cols[mb], ls="--" if e == fe else ("-" if e == 0 else ":"),
                           label=f"$\\mu_b$={mb:g}, $\\eta$={e:g}")
@@ -191,8 +216,7 @@ def varyBending(runs, params):
     _short_note(ax, rs, params, name=lambda r: f"$\\mu_b$={r.scene['mechanics']['mu_b']:g}, $\\eta$={r.eta:g}")
     kf, ks = rs[0].rates
     ax.set_title(f"{_rates_label(kf, ks)}", fontsize=8)
-    out = df.assign(mu_b=[k[0] for k in df["key"]], eta=[k[1] for k in df["key"]]).drop(columns="key")
-    return fig, out
+    return fig, df
 
 
 # ----------------------------------------------------------------------------- S: roundness
@@ -219,25 +243,27 @@ def cellroundness(runs, params):
             rows.append({**base, "measure": "mean_over_growth", "area_total": np.nan,
                          "area_from": float(gg[0]), "area_to": a_star, "roundness": float(np.nanmean(d[c]))})
     data = pd.DataFrame(rows)
-    fig, axes = plt.subplots(1, 2, figsize=(6.6, 2.9), sharey=True)
+    fig, axes = plt.subplots(1, 2, figsize=(6.6, 2.9))
     palette = {REGION_NAMES[k]: REGION_COLOURS[k] for k in (2, 1, 0)}
     order = [REGION_NAMES[k] for k in (2, 1, 0)]
-    for ax, m, yl, t in zip(axes, ("at_area", "mean_over_growth"),
-                            (f"roundness $R$ at $A_T$ = {a_star:.1f}",
-                             f"roundness $R$, mean over $A_T$ = {gg[0]:.0f}-{a_star:.1f}"), "ab"):
+    kf, ks = rs[0].rates
+    titles = (f"(a) at $A_T$ = {a_star:.1f}", f"(b) mean over $A_T$ = {gg[0]:.0f} to {a_star:.1f}")
+    for ax, m, t in zip(axes, ("at_area", "mean_over_growth"), titles):
         sub = data[data["measure"] == m]
         sns.pointplot(data=sub, x="eta", y="roundness", hue="region", hue_order=order, palette=palette,
-                      errorbar="sd", markers="o", linestyles="-", dodge=0.15, ax=ax,
-                      markeredgecolor="0.2", markeredgewidth=0.5)
+                      errorbar="sd", markers="o", linestyles="-", dodge=0.15, ax=ax, linewidth=1.2,
+                      markersize=5, markeredgecolor="0.2", markeredgewidth=0.5)
         ax.set_xlabel("$\\eta$")
-        ax.set_ylabel(yl)
-        ax.set_title(f"({t})")
+        ax.set_ylabel(r"roundness $R = 2\sqrt{\pi A}/C$ (region mean)")
+        ax.set_title(t)
         if ax.get_legend():
             ax.get_legend().remove()
-    axes[0].legend(*axes[0].get_legend_handles_labels(), fontsize=6.5, title=None)
-    axes[1].tick_params(labelleft=True)
-    kf, ks = rs[0].rates
-    fig.suptitle(_rates_label(kf, ks), fontsize=8)
+    axes[0].legend(*axes[0].get_legend_handles_labels(), fontsize=6.5, title=_rates_label(kf, ks),
+                   title_fontsize=6.5)
+    lo = min(a.get_ylim()[0] for a in axes)
+    hi = max(a.get_ylim()[1] for a in axes)
+    for a in axes:
+        a.set_ylim(lo, hi)
     _short_note(axes[1], rs, params, y=0.12)
     fig.tight_layout()
     return fig, data
@@ -306,10 +332,13 @@ def primiordia_nonprimiordia_ChangeComparision(runs, params):
     render.topdown(axes[0], X, polys, face, title="(a) initial dome, top-down")
     axes[0].plot(*C[top, :2], "k+", ms=6)
     axes[0].plot(*C[ctrl, :2], "kx", ms=5)
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
     axes[0].legend(handles=[Patch(facecolor="#31a354", edgecolor="0.3", label="primordium"),
-                            Patch(facecolor="#dd3497", edgecolor="0.3", label="non-primordial patch")],
+                            Patch(facecolor="#dd3497", edgecolor="0.3", label="non-primordial patch"),
+                            Line2D([], [], color="k", marker="+", ls="none", label="top cell"),
+                            Line2D([], [], color="k", marker="x", ls="none", ms=4, label="its mirror $(-x,-y)$")],
                    loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=2, fontsize=6)
     df = curves(rs, params, ["height", "height_control"], key=lambda q: q.eta)
     plot_band(axes[1], df, "height", color="#31a354", label="primordium $h$")
@@ -356,21 +385,24 @@ def gaussiancurvature(runs, params):
         shown.append((r, step, X, polys, region, rim, K))
     allK = np.concatenate([np.where(s[5], np.nan, s[6]) for s in shown])
     m = float(np.nanmax(np.abs(allK)))
-    fig = plt.figure(figsize=(9.4, 3.0))
+    fig = plt.figure(figsize=(9.6, 3.4))
+    gs = fig.add_gridspec(1, 3, width_ratios=[1.35, 1.35, 1])
     rows = []
     sm = None
     for i, (r, step, X, polys, region, rim, K) in enumerate(shown):
-        ax = fig.add_subplot(1, 3, i + 1, projection="3d")
+        ax = fig.add_subplot(gs[0, i], projection="3d")
         faces, sm = render.field_colours(np.where(rim, np.nan, K), cmap="RdBu_r", vmin=-m, vmax=m)
         render.tissue3d(ax, X, polys, faces)
+        _region_outlines(ax, X, polys, region)
         A, _ = _at(r, step)
         ax.set_title(f"({'ab'[i]}) $\\eta$ = {r.eta:g}, $A_T$ = {A:.1f}")
         rows.append(pd.DataFrame({"panel": "ab"[i], "eta": r.eta, "step": step, "area_total": A,
                                   "cell": np.arange(len(polys)), "region": region, "rim": rim,
                                   "gaussian_curvature": K}))
     cb = fig.colorbar(sm, ax=fig.axes[:2], shrink=0.6, pad=0.02, location="bottom")
-    cb.set_label("Gaussian curvature $K$ (grey: cells on the fixed rim)")
-    ax = fig.add_subplot(1, 3, 3)
+    cb.set_label("Gaussian curvature $K$ (grey: cells on the fixed rim; outlines: primordium green, "
+                 "boundary ring black)", fontsize=7)
+    ax = fig.add_subplot(gs[0, 2])
     g = grid(params)
     etas = sorted({r.eta for r in rs})
     cc = dict(zip(etas, colours(len(etas))))

@@ -1,0 +1,143 @@
+"""The time loop: determinism, resume after SIGKILL, partial runs, the CLI."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from simulator.run import SimulationError, simulate
+from simulator.scene import validate
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL = {"lattice": {"rings": 3}, "primordium": {"axial": [0, 1]}, "stop": {"area_total": None, "max_steps": 8},
+         "output": {"vertices_every": 3}}
+
+
+def _tables(folder):
+    t = pd.read_parquet(folder / "tissue.parquet").drop(columns=["seconds"])
+    c = pd.read_parquet(folder / "cells.parquet")
+    v = pd.read_parquet(folder / "vertices.parquet")
+    return t, c, v
+
+
+def test_same_seed_same_numbers_other_seed_other_numbers(tmp_path):
+    a = simulate(validate({**SMALL, "seed": 7}), tmp_path / "a")
+    b = simulate(validate({**SMALL, "seed": 7}), tmp_path / "b")
+    c = simulate(validate({**SMALL, "seed": 8}), tmp_path / "c")
+    for x, y in zip(_tables(a), _tables(b)):
+        pd.testing.assert_frame_equal(x, y)
+    assert not np.allclose(_tables(a)[1]["kappa"], _tables(c)[1]["kappa"])
+    meta = __import__("pyarrow.parquet", fromlist=["x"]).read_schema(a / "cells.parquet").metadata
+    assert json.loads(meta[b"scene"])["seed"] == 7 and meta[b"simulator_version"]
+
+
+def test_run_stops_at_area_target(tmp_path):
+    out = simulate(validate({**SMALL, "stop": {"area_ratio": 1.02, "area_total": None, "max_steps": 200}}),
+                   tmp_path / "r")
+    t = pd.read_parquet(out / "tissue.parquet")
+    assert t["area_total"].iloc[-1] >= 1.02 * t["area_total"].iloc[0]
+    assert t["area_total"].iloc[-2] < 1.02 * t["area_total"].iloc[0]
+    assert set(pd.read_parquet(out / "vertices.parquet")["step"]) >= {0, t["step"].iloc[-1]}
+
+
+def test_complete_folder_is_refused(tmp_path):
+    sc = validate(SMALL)
+    simulate(sc, tmp_path / "r")
+    with pytest.raises(SimulationError, match="finished run"):
+        simulate(sc, tmp_path / "r")
+
+
+def test_resume_after_sigkill_gives_identical_numbers(tmp_path):
+    scene = {**SMALL, "stop": {"area_total": None, "max_steps": 40}}
+    ref = simulate(validate(scene), tmp_path / "ref", checkpoint_every=4)
+    out = tmp_path / "killed"
+    code = (f"from simulator.run import simulate; from simulator.scene import validate; "
+            f"simulate(validate({scene!r}), {str(out)!r}, checkpoint_every=4)")
+    p = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT)
+    ckpt = out / "parts" / "checkpoint.npz"
+    deadline = time.time() + 120
+    while time.time() < deadline and not ckpt.exists():
+        time.sleep(0.05)
+    time.sleep(0.3)
+    os.kill(p.pid, signal.SIGKILL)
+    p.wait()
+    assert ckpt.exists(), "the run never wrote a checkpoint"
+    assert not (out / "tissue.parquet").exists(), "killed before the end, so no final table"
+    for f in (out / "parts").glob("*.parquet"):   # every chunk left behind is a valid file
+        pd.read_parquet(f)
+    simulate(validate(scene), out, resume=True, checkpoint_every=4)
+    for x, y in zip(_tables(ref), _tables(out)):
+        pd.testing.assert_frame_equal(x, y)
+    assert json.loads((out / "run.json").read_text())["status"] == "complete"
+
+
+def test_stopped_run_keeps_its_tables(tmp_path):
+    # an evaluation cap of 3 cannot relax even the initial dome: the run fails at step 0
+    scene = validate({**SMALL, "relax": {"max_evaluations": 3}})
+    with pytest.raises(SimulationError, match="step 0"):
+        simulate(scene, tmp_path / "a")
+    st = json.loads((tmp_path / "a" / "run.json").read_text())
+    assert st["status"] == "failed" and "did not converge" in st["message"]
+    scene = validate({**SMALL, "relax": {"max_evaluations": 400}, "growth": {"kappa_f": 50.0, "eta": 0.0}})
+    out = simulate(scene, tmp_path / "b", keep_partial=True)
+    st = json.loads((out / "run.json").read_text())
+    t = pd.read_parquet(out / "tissue.parquet")
+    # kappa_f = 50 grows the primordium too fast for 400 evaluations: it stops at step 2
+    assert st["status"] == "stopped"
+    assert f"step {t['step'].iloc[-1] + 1}: relaxation did not converge" in st["message"]
+    assert t["step"].iloc[-1] >= 1 and (out / "vertices.parquet").exists()
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "simulator", *args], cwd=ROOT, capture_output=True, text=True)
+
+
+def test_cli_bad_scene_names_the_field_and_writes_nothing(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("growth:\n  eta: -1\n")
+    res = _cli("run", str(bad), "--out", str(tmp_path / "out"))
+    assert res.returncode == 2
+    assert "growth.eta" in res.stderr and ">= 0" in res.stderr
+    assert "Traceback" not in res.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_cli_measure_cube(tmp_path):
+    obj = tmp_path / "cube.obj"
+    v = [(x, y, z) for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]
+    idx = {p: i + 1 for i, p in enumerate(v)}
+    faces = [[(-1, -1, -1), (-1, 1, -1), (1, 1, -1), (1, -1, -1)], [(-1, -1, 1), (1, -1, 1), (1, 1, 1), (-1, 1, 1)],
+             [(-1, -1, -1), (1, -1, -1), (1, -1, 1), (-1, -1, 1)], [(-1, 1, -1), (-1, 1, 1), (1, 1, 1), (1, 1, -1)],
+             [(-1, -1, -1), (-1, -1, 1), (-1, 1, 1), (-1, 1, -1)], [(1, -1, -1), (1, 1, -1), (1, 1, 1), (1, -1, 1)]]
+    obj.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in v)
+                   + "".join("f " + " ".join(str(idx[p]) for p in f) + "\n" for f in faces))
+    res = _cli("measure", str(obj), "--out", str(tmp_path / "c.parquet"))
+    assert res.returncode == 0, res.stderr
+    c = pd.read_parquet(tmp_path / "c.parquet")
+    np.testing.assert_allclose(c["area"], 4.0, rtol=1e-12)
+    np.testing.assert_allclose(c["perimeter"], 8.0, rtol=1e-12)
+    np.testing.assert_allclose(c["M_trace"], 2 * 2 ** 4 / 12, rtol=1e-12)   # 2 x w^3 h / 12, w = h = 2
+    assert "enclosed volume 8" in res.stdout
+
+
+@pytest.mark.parametrize("text,frag", [
+    ("", "no faces"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n", "at least 3"),
+    ("v 0 0 x\n", "non-numeric"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", "out of range"),
+    ("v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", "degenerate"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 0 -1 0\nf 1 2 3\nf 1 2 4\nf 1 2 5\n", "non-manifold"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 3 4\n", "inconsistent"),
+])
+def test_cli_measure_rejects_bad_meshes(tmp_path, text, frag):
+    obj = tmp_path / "m.obj"
+    obj.write_text(text)
+    res = _cli("measure", str(obj), "--out", str(tmp_path / "c.parquet"))
+    assert res.returncode == 2 and frag in res.stderr and "Traceback" not in res.stderr
+    assert not (tmp_path / "c.parquet").exists()
