@@ -1,12 +1,14 @@
-# Small CI configuration: the same rules on a 61-cell dome (L = 5) and coarse grids.
-# The tissue grows by the paper's factor 850/665 = 1.278 from its relaxed area (145.8).
+# Small CI configuration: the same rules on a 127-cell dome (L = 7) and coarse grids. The
+# primordium sits 2 rings from the summit so that its boundary rings stay clear of the fixed
+# base and its mirror patch is meristem (L = 5 had boundary cells on the base ring).
+# The tissue grows by the paper's factor 850/665 = 1.278 from its relaxed area.
 scene: ci
 seed: 1
 replicates: 1
 base:
-  lattice: {rings: 5}
+  lattice: {rings: 7}
   primordium: {axial: [-1, 2]}
-  stop: {area_total: 186.3, max_steps: 800}
+  stop: {area_total: 393.6, max_steps: 1500}
   output: {vertices_every: 10}
 defaults: {kappa_f: 0.5, kappa_s: 0.1, eta: 0.0, mu_b: 0.1, lam: 0.0, division: false}
 grids:
@@ -22,8 +24,8 @@ grids:
   division: {eta: [0.0, 8.0], area_factor: 2.0}
   uniform: {kappa: 0.5}
 figures:
-  area_start: 146.0
-  area_stop: 186.0
+  area_start: 308.0
+  area_stop: 393.0
   area_points: 21
-  snapshot_areas: [158.0, 172.0, 186.0]
+  snapshot_areas: [333.0, 363.0, 393.0]
   feedback_eta: 8.0

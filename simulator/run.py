@@ -234,7 +234,7 @@ def simulate(scene: Scene, out: str | Path, resume: bool = False, progress: bool
         status = {"status": "running", "scene": scene.to_json(), "version": __version__, "message": ""}
         io.write_json(status_file, status)
         try:
-            _loop(scene, out, meta, ckpt if (resume and ckpt.exists()) else None, progress, checkpoint_every)
+            short = _loop(scene, out, meta, ckpt if (resume and ckpt.exists()) else None, progress, checkpoint_every)
         except SimulationError as e:
             if not keep_partial:
                 status.update(status="failed", message=str(e))
@@ -249,7 +249,8 @@ def simulate(scene: Scene, out: str | Path, resume: bool = False, progress: bool
             status.update(status="failed", message=f"{type(e).__name__}: {e}")
             io.write_json(status_file, status)
             raise
-        status.update(status="complete")
+        # a run that ran out of steps before its area target is not complete either
+        status.update(status="stopped" if short else "complete", message=short)
         io.write_json(status_file, status)
     return out
 
@@ -328,3 +329,7 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         bar.close()
     writer.flush(tissue.step)
     writer.consolidate(out)
+    if target is not None and A_T < target:
+        return (f"reached stop.max_steps = {stop['max_steps']} at A_T = {A_T:.1f}, "
+                f"before the target A_T = {target:.1f}")
+    return ""

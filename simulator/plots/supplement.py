@@ -79,19 +79,21 @@ def _edge_neighbours(polys, cell) -> list[int]:
     return sorted(out)
 
 
-def _outline(ax, X, polys, inside, color, lw=1.1):
-    """Draw in 3D the walls between cells with ``inside`` and cells without."""
-    from mpl_toolkits.mplot3d.art3d import Line3DCollection
-
-    segs = [X[list(e)] for e, cs in _edges(polys).items()
-            if len(cs) == 2 and inside[cs[0]] != inside[cs[1]]]
-    ax.add_collection3d(Line3DCollection(segs, colors=color, linewidths=lw))
-
-
-def _region_outlines(ax, X, polys, region):
-    """Primordium outline (green) and the outer edge of the boundary ring (black)."""
-    _outline(ax, X, polys, region == 2, "#31a354")
-    _outline(ax, X, polys, region >= 1, "k")
+def _field3d(ax, X, polys, region, faces):
+    """3D tissue with the given face colours, seen from the primordium's side; primordium
+    cells edged green and boundary cells edged black."""
+    C = _centroids(X, polys)
+    p = C[region == 2].mean(axis=0) if (region == 2).any() else np.array([1.0, 0.0, 0.0])
+    coll = render.tissue3d(ax, X, polys, faces, elev=35, azim=float(np.degrees(np.arctan2(p[1], p[0]))) - 35)
+    edge = np.array([(0.25, 0.25, 0.25, 1.0)] * len(polys))
+    lw = np.full(len(polys), 0.3)
+    edge[region == 1] = (0.0, 0.0, 0.0, 1.0)
+    lw[region == 1] = 0.6
+    edge[region == 2] = plt.matplotlib.colors.to_rgba("#31a354")
+    lw[region == 2] = 1.6
+    coll.set_edgecolors(edge)
+    coll.set_linewidths(lw)
+    return coll
 
 
 def _centroids(X, polys) -> np.ndarray:
@@ -392,16 +394,15 @@ def gaussiancurvature(runs, params):
     for i, (r, step, X, polys, region, rim, K) in enumerate(shown):
         ax = fig.add_subplot(gs[0, i], projection="3d")
         faces, sm = render.field_colours(np.where(rim, np.nan, K), cmap="RdBu_r", vmin=-m, vmax=m)
-        render.tissue3d(ax, X, polys, faces)
-        _region_outlines(ax, X, polys, region)
+        _field3d(ax, X, polys, region, faces)
         A, _ = _at(r, step)
         ax.set_title(f"({'ab'[i]}) $\\eta$ = {r.eta:g}, $A_T$ = {A:.1f}")
         rows.append(pd.DataFrame({"panel": "ab"[i], "eta": r.eta, "step": step, "area_total": A,
                                   "cell": np.arange(len(polys)), "region": region, "rim": rim,
                                   "gaussian_curvature": K}))
     cb = fig.colorbar(sm, ax=fig.axes[:2], shrink=0.6, pad=0.02, location="bottom")
-    cb.set_label("Gaussian curvature $K$ (grey: cells on the fixed rim; outlines: primordium green, "
-                 "boundary ring black)", fontsize=7)
+    cb.set_label("Gaussian curvature $K$ (grey faces: cells on the fixed rim; edges: primordium green, "
+                 "boundary black)", fontsize=7)
     ax = fig.add_subplot(gs[0, 2])
     g = grid(params)
     etas = sorted({r.eta for r in rs})
@@ -437,39 +438,55 @@ def _stiffness_means(r):
 
 
 def _stiffness_figure(runs, params, eta):
+    """E~ orthoradial and radial, per-cell mean over every recorded step, on the last
+    recorded shape of the run with ``eta``. One colour scale for eta = 0 and feedback_eta:
+    +-max |E~| over the cells off the fixed rim of both runs (rim cells, whose E~ is set by
+    the clamped base, saturate beyond it)."""
     rs = runs["eta_rg4.8"]
     f = params["figures"]
     kf, ks = params["grids"]["eta_sweep"]["rates"]["rg4.8"]
     both = [run_where(rs, kappa_f=kf, kappa_s=ks, eta=e)[0] for e in (0.0, f["feedback_eta"])]
-    means = {id(r): _stiffness_means(r) for r in both}
-    m = max(float(np.nanmax(np.abs(v.to_numpy()))) if np.isfinite(v.to_numpy()).any() else 0.0
-            for v in means.values())
+    lims, rims = [], {}
+    for q in both:
+        rims[id(q)] = _cells_rim(q)
+        v = _stiffness_means(q).reindex(range(len(rims[id(q)])))
+        v = v[~rims[id(q)]].to_numpy()
+        lims.append(float(np.nanmax(np.abs(v))) if np.isfinite(v).any() else 0.0)
+    m = max(lims)
     m = m if m > 0 else 1.0
     r = run_where(rs, kappa_f=kf, kappa_s=ks, eta=eta)[0]
+    other = [q for q in both if q is not r][0]
     step = int(r.shape_steps[-1])
     X, polys, region = r.mesh(step)
-    E = means[id(r)].reindex(range(len(polys)))
+    rim = rims[id(r)]
+    E = _stiffness_means(r).reindex(range(len(polys)))
     A, _ = _at(r, step)
-    fig = plt.figure(figsize=(7.0, 3.3))
+    fig = plt.figure(figsize=(7.6, 3.6))
     rows = []
-    for i, (col, sym) in enumerate((("stiffness_orthoradial", "o"), ("stiffness_radial", "r"))):
+    for i, (col, sym, name) in enumerate((("stiffness_orthoradial", "o", "orthoradial"),
+                                          ("stiffness_radial", "r", "radial"))):
         ax = fig.add_subplot(1, 2, i + 1, projection="3d")
         v = E[col].to_numpy()
         faces, sm = render.field_colours(v, cmap="RdBu_r", vmin=-m, vmax=m)
-        render.tissue3d(ax, X, polys, faces)
-        ax.set_title(f"({'ab'[i]}) orthoradial $\\tilde E_o$" if sym == "o" else f"({'ab'[i]}) radial $\\tilde E_r$")
-        cb = fig.colorbar(sm, ax=ax, shrink=0.55, pad=0.08, location="bottom")
-        cb.set_label(f"$\\langle\\tilde E_{sym}\\rangle$ (mean over steps)")
-        b = v[region == 1]
-        ax.text2D(0.02, 0.02, f"boundary mean {np.nanmean(b):+.2f}, range [{np.nanmin(v):.2f}, {np.nanmax(v):.2f}]",
-                  transform=ax.transAxes, fontsize=5.5, color="0.3")
-        rows.append(pd.DataFrame({"panel": "ab"[i], "direction": col.split("_")[1], "eta": r.eta,
+        _field3d(ax, X, polys, region, faces)
+        b = v[(region == 1) & ~rim]
+        ax.set_title(f"({'ab'[i]}) {name} $\\tilde E_{sym}$\n"
+                     f"off-rim boundary cells: mean {np.nanmean(b):+.2f}, range [{np.nanmin(b):+.2f}, {np.nanmax(b):+.2f}]",
+                     fontsize=7)
+        if np.isfinite(v).any() and np.nanmax(np.abs(v)) == 0:
+            ax.text2D(0.5, 0.92, f"$\\tilde E_{sym}$ = 0 in every cell", transform=ax.transAxes, ha="center",
+                      fontsize=7, color="0.3")
+        cb = fig.colorbar(sm, ax=ax, shrink=0.55, pad=0.06, location="bottom", extend="both")
+        cb.set_label(f"$\\langle\\tilde E_{sym}\\rangle$, mean over all steps")
+        rows.append(pd.DataFrame({"panel": "ab"[i], "direction": name, "eta": r.eta,
                                   "kappa_f": kf, "kappa_s": ks, "mesh_step": step, "area_total": A,
                                   "steps_averaged": int(r.cells["step"].nunique()), "colour_limit": m,
-                                  "cell": np.arange(len(polys)), "region": region, "E_tilde_mean": v}))
-    fig.suptitle(f"{_rates_label(kf, ks)}, $\\eta$ = {r.eta:g}; shape at $A_T$ = {A:.1f} "
-                 f"(grey: undefined, top cell); colour scale shared with $\\eta$ = "
-                 f"{[q.eta for q in both if q is not r][0]:g}", fontsize=7)
+                                  "cell": np.arange(len(polys)), "region": region, "rim": rim,
+                                  "E_tilde_mean": v}))
+    fig.text(0.5, 0.01, f"{_rates_label(kf, ks)}, $\\eta$ = {r.eta:g}; last recorded shape, $A_T$ = {A:.1f}. "
+             f"Colour scale shared with $\\eta$ = {other.eta:g}, set by the cells off the fixed rim (rim cells "
+             f"saturate).\nGrey: undefined (top cell). Edges: primordium green, boundary black.",
+             ha="center", va="top", fontsize=6.5)
     stopped_note(fig.axes[0], [r])
     return fig, pd.concat(rows, ignore_index=True)
 
