@@ -12,16 +12,19 @@ import importlib
 from .common import apply_style, save
 from .data import RunData, load_runs
 
-_MODULES = ("main", "supplement", "cartoons")
+_MODULES = ("main", "supplement", "cartoons", "renders")
 
 
 def figure_function(label: str):
-    """The plotting function of a figure label (``-`` in labels maps to ``_``)."""
+    """The plotting function of a figure label (``-`` in labels maps to ``_``; a label
+    starting with a digit maps to ``_`` + name, e.g. ``_1_ring_neighbours``)."""
     name = label.replace("-", "_")
+    names = [name, "_" + name] if name[0].isdigit() else [name]
     for m in _MODULES:
         mod = importlib.import_module(f"{__name__}.{m}")
-        if hasattr(mod, name):
-            return getattr(mod, name)
+        for n in names:
+            if hasattr(mod, n):
+                return getattr(mod, n)
     raise KeyError(f"no plotting function for figure {label!r}")
 
 

@@ -20,9 +20,12 @@ from matplotlib.patches import FancyArrowPatch
 
 from .. import geometry, lattice
 from ..growth import GrowthLaw, grow
+from ..scene import DEFAULTS as SCENE_DEFAULTS
 from ..tissue import Topology
 
 ETAS = (0.0, 1.0, 2.0, 4.0, 8.0)
+# the growth law of a default scene (the pipeline's choice of driver and stress), mu = 1
+LAW = {"driver": SCENE_DEFAULTS["growth"]["driver"], "stress": SCENE_DEFAULTS["growth"]["stress"]}
 STRESS_COLOUR = "#7b3294"   # purple
 STRAIN_COLOUR = "#2166ac"   # blue
 
@@ -90,7 +93,7 @@ def single_cell_growth(stretch, kappa, etas=ETAS, dt=1.0, compressed=False):
     rest_eigs = np.array([[M0[0, 0], M0[1, 1]]])
     rows = []
     for e in etas:
-        law = GrowthLaw(eta=float(e), noise=0.0, driver="strain", stress="paper")
+        law = GrowthLaw(eta=float(e), noise=0.0, **LAW)
         g = grow(shape_eigs, rest_eigs, np.array([A]), np.array([float(kappa)]), law, dt)
         rows.append({"eta": float(e), "M0_next_x": g.rest_shape[0, 0], "M0_next_y": g.rest_shape[0, 1],
                      "rate_x": g.rate[0, 0], "rate_y": g.rate[0, 1],
@@ -134,7 +137,7 @@ def draw_single_cell_growth(ax, res, cax=None, cmap="viridis", title=None, inset
         a, b = (p_in, p_out) if tension else (p_out, p_in)
         ax.add_patch(FancyArrowPatch(a, b, arrowstyle="-|>", mutation_scale=10, color=STRESS_COLOUR, lw=1.6))
     lim = ext + 0.75
-    ax.set_xlim(-lim, lim)
+    ax.set_xlim(-lim, lim + (1.9 if inset else 0.0))
     ax.set_ylim(-lim, lim)
     ax.set_aspect("equal")
     ax.set_xlabel("x (cell side = 1)")
@@ -153,10 +156,11 @@ def draw_single_cell_growth(ax, res, cax=None, cmap="viridis", title=None, inset
     cb = plt.colorbar(sm, ax=ax if cax is None else None, cax=cax, fraction=0.05, pad=0.02)
     cb.set_label(r"$\eta$: next-step $M^0$")
     cb.set_ticks(etas)
-    ax.text(0.99, 0.01, f"$\\kappa$={res['kappa']:g}, dt={res['dt']:g}\nellipse semi-axes "
+    ax.text(0.99, 0.01, f"$\\kappa$={res['kappa']:g}, dt={res['dt']:g}\ndriver={LAW['driver']}, "
+            f"stress={LAW['stress']}\nellipse semi-axes "
             f"$2\\sqrt{{\\lambda/A_0}}$", transform=ax.transAxes, ha="right", va="bottom", fontsize=5.5)
     if inset:
-        ins = ax.inset_axes([0.70, 0.70, 0.28, 0.26])
+        ins = ax.inset_axes([0.74, 0.56, 0.25, 0.38])
         fine = single_cell_growth_rates(res, np.linspace(etas.min(), etas.max(), 81))
         ins.plot(fine["eta"], fine["rate_x"], color="k", lw=1, label="x")
         ins.plot(fine["eta"], fine["rate_y"], color="k", lw=1, ls="--", label="y")
@@ -176,6 +180,8 @@ def draw_single_cell_growth(ax, res, cax=None, cmap="viridis", title=None, inset
     out["ellipse_scale"] = scale
     out["kappa"] = res["kappa"]
     out["dt"] = res["dt"]
+    out["driver"] = LAW["driver"]
+    out["stress_law"] = LAW["stress"]
     return out
 
 
@@ -187,7 +193,7 @@ def single_cell_growth_rates(res, etas):
     rows = []
     for e in etas:
         g = grow(shape_eigs, rest_eigs, A, np.array([res["kappa"]]),
-                 GrowthLaw(eta=float(e), noise=0.0, driver="strain", stress="paper"), res["dt"])
+                 GrowthLaw(eta=float(e), noise=0.0, **LAW), res["dt"])
         rows.append({"eta": float(e), "rate_x": g.rate[0, 0], "rate_y": g.rate[0, 1]})
     return pd.DataFrame(rows)
 
@@ -207,10 +213,10 @@ def draw_cell_with_rest(ax, poly2, M2, M02, scale, title=None):
     """One cell in its own plane with its current shape M (red) and rest shape M0 (grey)
     ellipses; ``poly2`` are the vertex coordinates relative to the centroid."""
     ax.fill(*_closed(poly2).T, color="#fbe3de", ec="0.3", lw=1.0)
-    ax.plot(*ellipse_points((0, 0), M02, scale).T, color="0.45", lw=2.0, label="rest shape $M^0_c$")
+    ax.plot(*ellipse_points((0, 0), M02, scale).T, color="0.45", lw=3.2, alpha=0.7, label="rest shape $M^0_c$")
     ax.plot(*ellipse_points((0, 0), M2, scale).T, color="#d7301f", lw=1.4, label="current shape $M_c$")
     ax.plot([0], [0], "k.", ms=3)
-    lim = 1.25 * np.abs(poly2).max()
+    lim = 1.7 * np.abs(poly2).max()
     ax.set_xlim(-lim, lim)
     ax.set_ylim(-lim, lim)
     ax.set_aspect("equal")
@@ -244,7 +250,7 @@ def compressiveFeedback(runs, params):
                marker="s", zorder=3, edgecolors="k", linewidths=0.3)
     ax.axhline(0, color="0.7", lw=0.6)
     ax.set_xlabel(r"feedback $\eta$")
-    ax.set_ylabel(r"rest-shape growth rate $dM^0/dt$ (after $(\cdot)_+$)")
+    ax.set_ylabel(r"rest-shape growth $dM^0/dt$, $(\cdot)_+$")
     ax.set_title("(b)")
     ax.legend(fontsize=6)
     s = steps.iloc[0]
@@ -314,13 +320,13 @@ def cellDistorted2d(runs, params):
         ax.set_xlabel("x (cell side = 1)")
         ax.set_ylabel("y")
         ax.set_title(f"({lab}) wall length {np.linalg.norm(X[i] - X[j]):.2f}")
-    axes[0].legend(handles=[Line2D([], [], color="#2166ac", label="shape matrix $M$"),
-                            Line2D([], [], color="0.55", ls="--", label="undistorted $M$"),
-                            Line2D([], [], color="#1a9850", marker="o", ls="", label="moving vertices")],
-                   loc="lower left", fontsize=6)
-    fig.text(0.5, 0.01, f"ellipse semi-axes = s$\\sqrt{{\\lambda}}$, s = 1/$\\sqrt{{A_{{hex}}}}$ = {scale:.3f} "
-             "(half the equal-moment ellipse)", ha="center", fontsize=7)
-    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    fig.legend(handles=[Line2D([], [], color="#2166ac", label="shape matrix $M$"),
+                        Line2D([], [], color="0.55", ls="--", label="undistorted $M$ (shaded cells)"),
+                        Line2D([], [], color="#1a9850", marker="o", ls="", label="moving vertices")],
+               loc="lower left", fontsize=7, ncol=3, bbox_to_anchor=(0.02, 0.0))
+    fig.text(0.98, 0.01, f"ellipse semi-axes = s$\\sqrt{{\\lambda}}$, s = 1/$\\sqrt{{A_{{hex}}}}$ = {scale:.3f} "
+             "(half the equal-moment ellipse)", ha="right", fontsize=7)
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
     df = pd.DataFrame(rows)
     ref = df[df["stage"] == "undistorted"].set_index("cell")
     df["lambda_major_rel_change"] = df["lambda_major"] / df["cell"].map(ref["lambda_major"]) - 1
