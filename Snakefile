@@ -9,7 +9,10 @@ from snakemake.utils import min_version, validate
 min_version("9.0")
 
 
-configfile: "config/config.yaml"
+# the paper configuration, unless one is given with --configfile (which then replaces it whole)
+if not config:
+
+    configfile: "config/config.yaml"
 
 
 validate(config, "workflow/schemas/config.schema.yaml")
@@ -20,6 +23,7 @@ include: "workflow/rules/simulate.smk"
 include: "workflow/rules/analyse.smk"
 include: "workflow/rules/tables.smk"
 include: "workflow/rules/figures.smk"
+include: "workflow/rules/verify.smk"
 
 
 rule all:
@@ -28,4 +32,5 @@ rule all:
         "results/tables/table_s1.csv",
         "results/tables/table_s2.csv",
         "results/claims.csv",
+        rules.verify.input,
     default_target: True

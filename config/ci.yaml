@@ -29,3 +29,26 @@ figures:
   area_points: 21
   snapshot_areas: [333.0, 363.0, 393.0]
   feedback_eta: 8.0
+verification:
+  base:
+    lattice: {rings: 5}
+    primordium: {axial: [-1, 2]}
+    growth: {kappa_f: 0.5, kappa_s: 0.1, eta: 8.0, noise: 0.0}
+    stop: {area_ratio: 1.278, area_total: null, max_steps: 20000}
+    output: {vertices_every: 50}
+  dt: [1.0, 0.5, 0.25]
+  heun_dt: [1.0, 0.5]
+  gtol: [1.0e-3, 1.0e-5, 1.0e-7]
+  tight_gtol: 1.0e-8
+  quasi_static_steps: 3
+  stability_base:
+    lattice: {rings: 4}
+    primordium: {axial: [0, 1]}
+    growth: {kappa_f: 0.5, kappa_s: 0.1, eta: 8.0}
+    stop: {area_ratio: 1.278, area_total: null, max_steps: 200}
+    relax: {max_seconds: 20.0}
+  stability:
+    mu_0.01: {mechanics: {mu: 0.01}}
+    eta_64: {growth: {eta: 64.0}}
+    shrunk_wall: {lattice: {pinch_wall: 0.01}}
+    no_barrier: {mechanics: {barrier_stiffness: 0.0}}

@@ -48,3 +48,36 @@ figures:
   area_points: 38
   snapshot_areas: [720.0, 785.0, 850.0]
   feedback_eta: 8.0       # the "with feedback" case of the paired panels
+
+verification:             # `snakemake verify` (part of `all`): numerics, not physics
+  base:                   # the reference scene of the work-precision study (noise off)
+    lattice: {rings: 7}
+    primordium: {axial: [-1, 2]}
+    growth: {kappa_f: 0.5, kappa_s: 0.1, eta: 8.0, noise: 0.0}
+    stop: {area_ratio: 1.278, area_total: null, max_steps: 20000}
+    output: {vertices_every: 50}
+  dt: [1.0, 0.5, 0.25, 0.125, 0.0625]      # Euler; gtol fixed at tight_gtol
+  heun_dt: [1.0, 0.5, 0.25]
+  gtol: [1.0e-3, 1.0e-4, 1.0e-5, 1.0e-6, 1.0e-7]   # at dt = 1
+  tight_gtol: 1.0e-8
+  quasi_static_steps: 6   # saved steps of the paper's reference run re-relaxed at tight_gtol
+  stability_base:         # the stiff and extreme cases run on this small dome
+    lattice: {rings: 5}
+    primordium: {axial: [-1, 2]}
+    growth: {kappa_f: 0.5, kappa_s: 0.1, eta: 8.0}
+    stop: {area_ratio: 1.278, area_total: null, max_steps: 400}
+    relax: {max_seconds: 30.0}
+  stability:              # case name -> scene overrides
+    mu_0.01: {mechanics: {mu: 0.01}}
+    mu_100: {mechanics: {mu: 100.0}}
+    pressure_x0.1: {mechanics: {pressure: 0.00125875}}
+    pressure_x10: {mechanics: {pressure: 0.125875}}
+    bending_0: {mechanics: {mu_b: 0.0}}
+    bending_10: {mechanics: {mu_b: 10.0}}
+    eta_64: {growth: {eta: 64.0}}
+    rg_past_10: {growth: {kappa_f: 2.0}}
+    dt_4: {growth: {dt: 4.0}}
+    vertex_noise: {lattice: {jitter: 0.1}}
+    shrunk_wall: {lattice: {pinch_wall: 0.01}}
+    nearly_flat: {lattice: {radius: 200.0}}
+    no_barrier: {mechanics: {barrier_stiffness: 0.0}}

@@ -35,6 +35,7 @@ class SimulationError(RuntimeError):
 class Model:
     energy: EnergyModel
     rest_frame: str
+    integrator: str
     law: GrowthLaw
     relax: RelaxSettings
     dt: float
@@ -50,7 +51,7 @@ def model_from_scene(scene: Scene) -> Model:
     law = GrowthLaw(eta=g["eta"], noise=g["noise"], driver=g["driver"], stress=g["stress"],
                     mu=mech["mu"], lam=mech["lam"])
     div = scene["division"]
-    return Model(energy, frame, law, RelaxSettings(**scene["relax"]), float(g["dt"]),
+    return Model(energy, frame, g["integrator"], law, RelaxSettings(**scene["relax"]), float(g["dt"]),
                  div["area_factor"] if div["enabled"] else None)
 
 
@@ -59,6 +60,22 @@ def initial_tissue(scene: Scene) -> Tissue:
     lat, g = scene["lattice"], scene["growth"]
     tissue, _ = lattice.build_dome(lat["rings"], scene["primordium"]["axial"], g["kappa_s"], g["kappa_f"],
                                    radius=lat["radius"], flat=lat["flat"])
+    X = tissue.vertices.copy()
+    if lat["jitter"] > 0:
+        # a stream of its own, derived from the scene's one seed (the growth noise keeps its own)
+        rng = np.random.default_rng([scene.seed, 1])
+        free = ~tissue.fixed
+        X[free] += rng.normal(scale=lat["jitter"], size=(int(free.sum()), 3))
+    if lat["pinch_wall"] is not None:
+        # shrink the first wall of the summit cell to pinch_wall times its length
+        a, b = tissue.topology.fan_a[0], tissue.topology.fan_b[0]
+        mid = 0.5 * (X[a] + X[b])
+        X[a] = mid + lat["pinch_wall"] * (X[a] - mid)
+        X[b] = mid + lat["pinch_wall"] * (X[b] - mid)
+    if lat["jitter"] > 0 or lat["pinch_wall"] is not None:
+        rest, normal = lattice.rest_shape_from_current(X, tissue.topology)
+        area = geometry._norm(geometry.vector_area(X, tissue.topology))
+        tissue = tissue.with_(vertices=X, rest_tensor=rest, rest_normal=normal, initial_area=area)
     return tissue
 
 
@@ -119,6 +136,7 @@ def tissue_row(tissue: Tissue, geo: measure.CellGeometry, terms, result: RelaxRe
         "grad_norm": result.grad_norm if result else float("nan"),
         "status": result.status if result else "",
         "n_cells": tissue.n_cells,
+        "top_cell": tissue.top_cell,
         "area_primordium": _region_area(area, tissue.region, PRIMORDIUM),
         "area_boundary": _region_area(area, tissue.region, BOUNDARY),
         "area_meristem": _region_area(area, tissue.region, MERISTEM),
@@ -160,6 +178,37 @@ def _load_checkpoint(path: Path):
     rest = z["rest_eigs"] if len(z["rest_eigs"]) else None
     previous = z["previous"] if len(z["previous"]) else None
     return tissue, rng, float(z["initial_area_total"]), result, rest, previous
+
+
+def _heun(model: Model, tissue: Tissue, geo, M0, g1, kappa):
+    """Second-order (Heun) growth update: relax at the Euler prediction, average the rates.
+
+    Returns the new rest tensors (in the cells' current planes), the local error estimate
+    ``dt/2 max_c |G2 - G1| / |M0|`` and the evaluations the predictor relaxation cost.
+    """
+    pred = tissue.with_(rest_tensor=g1.rest_tensor, rest_normal=geo.normal)
+    rest_p = pred.rest_for(model.rest_frame)
+    res = relax(model.energy, pred.topology, rest_p, pred.vertices, pred.fixed, model.relax)
+    check_tissue(pred, res, tissue.step + 1)
+    pred = pred.with_(vertices=res.vertices)
+    geo_p = measure.cell_geometry(res.vertices, pred.topology, model.energy.mixed_area)
+    M0p = measure.current_rest_tensor(pred, geo_p, model.rest_frame, rest_p)
+    g2 = grow_tensor(geo_p.M, M0p, geo_p.normal, geo_p.area, kappa, model.law, model.dt)
+    if model.rest_frame == "coaxial":
+        # the coaxial rest shape follows M's axes: carry G2's components along them
+        e = np.einsum("cki,cij,ckj->ck", geo_p.axes, g2.rate, geo_p.axes)
+        a = geo.axes
+        G2 = (e[:, 0, None, None] * np.einsum("ci,cj->cij", a[:, 0], a[:, 0])
+              + e[:, 1, None, None] * np.einsum("ci,cj->cij", a[:, 1], a[:, 1]))
+    else:
+        from .energy.elastic import transport
+
+        R = transport(geo_p.normal, geo.normal)
+        G2 = R @ g2.rate @ R.transpose(0, 2, 1)
+    rate = 0.5 * (g1.rate + G2)
+    norm = np.sqrt(np.einsum("cij,cij->c", M0, M0))
+    err = 0.5 * model.dt * float(np.max(np.sqrt(np.einsum("cij,cij->c", G2 - g1.rate, G2 - g1.rate)) / norm))
+    return M0 + model.dt * rate, err, res.evaluations
 
 
 def _record_shape(writer: io.PartWriter, tissue: Tissue) -> None:
@@ -287,11 +336,16 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         M0 = measure.current_rest_tensor(tissue, geo, model.rest_frame, rest)
         kappa = noisy_rates(tissue.growth_rate, model.law.noise, rng)
         gstep = grow_tensor(geo.M, M0, geo.normal, geo.area, kappa, model.law, model.dt)
+        A_T = float(geo.area.sum())
+        done = (target is not None and A_T >= target) or tissue.step >= stop["max_steps"]
+        new_rest, error, extra = gstep.rest_tensor, float("nan"), 0
+        if model.integrator == "heun" and not done:
+            new_rest, error, extra = _heun(model, tissue, geo, M0, gstep, kappa)
         trow = tissue_row(tissue, geo, terms, result)
+        trow["growth_error"] = np.array([error])
+        trow["predictor_evaluations"] = np.array([extra])
         writer.add("tissue", trow)
         writer.add("cells", measure.cell_rows(tissue, geo, M0, gstep))
-        A_T = float(trow["area_total"][0])
-        done = (target is not None and A_T >= target) or tissue.step >= stop["max_steps"]
         if done or tissue.step % every == 0:
             _record_shape(writer, tissue)
         if bar is not None:
@@ -300,7 +354,7 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
                                 f"s/step={(time.perf_counter() - t_start) / max(1, bar.n):.2f}")
         if done:
             break
-        tissue = tissue.with_(rest_tensor=gstep.rest_tensor, rest_normal=geo.normal)
+        tissue = tissue.with_(rest_tensor=new_rest, rest_normal=geo.normal)
         if model.area_factor is not None:
             tissue, _ = division.divide(tissue, model.area_factor)
         rest = tissue.rest_for(model.rest_frame)

@@ -21,13 +21,13 @@ import yaml
 DEFAULTS: dict[str, Any] = {
     "name": "default",
     "seed": 1,
-    "lattice": {"rings": 10, "radius": None, "flat": False},
+    "lattice": {"rings": 10, "radius": None, "flat": False, "jitter": 0.0, "pinch_wall": None},
     "primordium": {"axial": [-3, 4]},
     "mechanics": {"mu": 1.0, "lam": 0.0, "mu_b": 0.1, "pressure": 0.0125875, "H0": 0.0,
                   "mixed_area": "barycentric", "gap_smoothing": 1e-3,
                   "rest_frame": "coaxial", "barrier_min": 0.1, "barrier_stiffness": 0.01},
     "growth": {"kappa_s": 0.1, "kappa_f": 0.5, "eta": 8.0, "noise": 0.1, "dt": 1.0,
-               "driver": "deformation", "stress": "paper"},
+               "driver": "deformation", "stress": "paper", "integrator": "euler"},
     "division": {"enabled": False, "area_factor": 2.0},
     "relax": {"method": "lbfgs", "gtol": 1e-5, "max_evaluations": 20000, "max_seconds": 120.0,
               "vector_storage": 10, "restarts": 3, "xtol_abs": 1e-5, "initial_step": 1e-3},
@@ -52,6 +52,8 @@ SCHEMA = _obj({
         "rings": {"type": "integer", "minimum": 2, "maximum": 200},
         "radius": {"anyOf": [{"type": "null"}, _pos]},
         "flat": {"type": "boolean"},
+        "jitter": {"type": "number", "minimum": 0, "maximum": 0.3},
+        "pinch_wall": {"anyOf": [{"type": "null"}, {"type": "number", "exclusiveMinimum": 0, "maximum": 1}]},
     }),
     "primordium": _obj({
         "axial": {"type": "array", "items": {"type": "integer"}, "minItems": 2, "maxItems": 2},
@@ -71,6 +73,7 @@ SCHEMA = _obj({
         "dt": {"type": "number", "exclusiveMinimum": 0, "maximum": 100},
         "driver": {"enum": ["strain", "deformation"]},
         "stress": {"enum": ["authors", "paper"]},
+        "integrator": {"enum": ["euler", "heun"]},
     }),
     "division": _obj({
         "enabled": {"type": "boolean"},

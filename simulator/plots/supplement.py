@@ -499,3 +499,41 @@ def stiffnessReorganisationn8(runs, params):
 def stiffnessReorganisationn0(runs, params):
     """The same for eta = 0."""
     return _stiffness_figure(runs, params, 0.0)
+
+
+# ----------------------------------------------------------------------------- verification
+
+def work_precision_figure(d: pd.DataFrame):
+    """Log-log error against relaxation wall time, per knob, for h, A_p and r_g."""
+    fig, axes = plt.subplots(1, 3, figsize=(9, 3.0))
+    styles = {"dt_euler": ("o-", "Euler, dt"), "dt_heun": ("s-", "Heun, dt"), "gtol": ("^--", "Euler dt=1, gtol")}
+    for ax, q, lab in zip(axes, ["height", "area_primordium", "r_g"], ["$h$", "$A_p$", "$r_g$"]):
+        for knob, (st, name) in styles.items():
+            s = d[(d["knob"] == knob) & (d[f"{q}_error"] > 0)].sort_values("seconds")
+            if len(s):
+                ax.loglog(s["seconds"], s[f"{q}_error"], st, ms=4, label=name)
+                for _, r in s.iterrows():
+                    txt = f"{r['gtol']:.0e}" if knob == "gtol" else f"{r['dt']:g}"
+                    ax.annotate(txt, (r["seconds"], r[f"{q}_error"]), fontsize=5, xytext=(2, 2),
+                                textcoords="offset points")
+        ax.set_xlabel("relaxation wall time (s)")
+        ax.set_ylabel(f"relative error of {lab} at the area target")
+    axes[0].legend(fontsize=6)
+    fig.tight_layout()
+    return fig
+
+
+def stability_figure(d: pd.DataFrame):
+    """Outcome per case: steps reached (bar), coloured by outcome, worst residual annotated."""
+    fig, ax = plt.subplots(figsize=(6, 0.3 * len(d) + 1.0))
+    col = {"complete": "#1a9850", "stopped": "#d73027", "failed": "#762a83"}
+    y = np.arange(len(d))
+    ax.barh(y, d["steps"], color=[col.get(o, "0.5") for o in d["outcome"]])
+    for yi, (_, r) in zip(y, d.iterrows()):
+        ax.text(r["steps"], yi, f"  {r['outcome']}, A_T x{r['area_ratio']:.2f}, max force {r['worst_residual']:.1e}",
+                va="center", fontsize=6)
+    ax.set_yticks(y, d["case"])
+    ax.set_xlabel("growth steps reached")
+    ax.set_xlim(0, d["steps"].max() * 1.9 + 1)
+    ax.invert_yaxis()
+    return fig

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: config/config.yaml of the pipeline (see config/README.md)
 type: object
 additionalProperties: false
-required: [scene, seed, replicates, base, defaults, grids, figures]
+required: [scene, seed, replicates, base, defaults, grids, figures, verification]
 definitions:
   rate: {type: number, minimum: 0}
   pair: {type: array, items: {$ref: "#/definitions/rate"}, minItems: 2, maxItems: 2}
@@ -86,3 +86,16 @@ properties:
       area_points: {type: integer, minimum: 2}
       snapshot_areas: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 3, maxItems: 3}
       feedback_eta: {type: number, minimum: 0}
+  verification:
+    type: object
+    additionalProperties: false
+    required: [base, dt, heun_dt, gtol, tight_gtol, quasi_static_steps, stability_base, stability]
+    properties:
+      base: {type: object}
+      dt: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 3}
+      heun_dt: {type: array, items: {type: number, exclusiveMinimum: 0}}
+      gtol: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2}
+      tight_gtol: {type: number, exclusiveMinimum: 0}
+      quasi_static_steps: {type: integer, minimum: 1}
+      stability_base: {type: object}
+      stability: {type: object, additionalProperties: {type: object}}

@@ -1,0 +1,148 @@
+"""Numerical verification: work-precision of the time step, the integrator and the
+relaxation tolerance; outcomes of stiff and extreme cases; quasi-static re-relaxation."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from . import analysis, geometry, measure
+from .relax import RelaxSettings, relax
+
+
+def _quantities(folder: Path) -> dict:
+    t = pd.read_parquet(folder / "tissue.parquet")
+    c = pd.read_parquet(folder / "cells.parquet")
+    s = analysis.run_summary(t, c)
+    scene = json.loads((folder / "run.json").read_text())["scene"]
+    scene = json.loads(scene)
+    target = scene["stop"]["area_ratio"] * float(s["area_total"].iloc[0])
+    status = json.loads((folder / "run.json").read_text())["status"]
+    fit = analysis.growth_ratio(s)
+    return {"height": analysis.value_at_area(s, "height", target),
+            "area_primordium": analysis.value_at_area(s, "area_primordium", target),
+            "r_g": fit["r_g"], "seconds": float(t["seconds"].sum()),
+            "evaluations": int(t["evaluations"].sum() + t.get("predictor_evaluations", 0 * t["step"]).sum()),
+            "steps": int(t["step"].iloc[-1]), "status": status,
+            "dt": float(scene["growth"]["dt"]), "integrator": scene["growth"]["integrator"],
+            "gtol": float(scene["relax"]["gtol"])}
+
+
+def work_precision(folders: dict[str, Path]) -> pd.DataFrame:
+    """Error of h, A_p (at the area target) and r_g against wall time, per knob.
+
+    References: for the time step, Richardson extrapolation of the two finest Euler runs
+    (first order: ``2 Q(dt/2) - Q(dt)``); for the tolerance, the tightest tolerance.
+    """
+    rows = [dict(case=k, **_quantities(Path(v))) for k, v in folders.items()]
+    d = pd.DataFrame(rows)
+    d["knob"] = np.where(d["case"].str.startswith("gtol"), "gtol",
+                         np.where(d["integrator"] == "heun", "dt_heun", "dt_euler"))
+    qs = ["height", "area_primordium", "r_g"]
+    eu = d[d["knob"] == "dt_euler"].sort_values("dt")
+    ref_dt = {q: 2 * eu[q].iloc[0] - eu[q].iloc[1] for q in qs}
+    tol = d[d["knob"] == "gtol"].sort_values("gtol")
+    ref_tol = {q: tol[q].iloc[0] for q in qs}
+    for q in qs:
+        ref = np.where(d["knob"] == "gtol", ref_tol[q], ref_dt[q])
+        d[f"{q}_ref"] = ref
+        d[f"{q}_error"] = np.abs(d[q] - ref) / np.abs(ref)
+    return d
+
+
+def observed_order(d: pd.DataFrame, knob: str, q: str = "height") -> float:
+    """Slope of log(error) against log(dt) over the runs of one knob (finest excluded when
+    it defines the reference)."""
+    s = d[(d["knob"] == knob) & (d[f"{q}_error"] > 0)].sort_values("dt")
+    if knob == "dt_euler":
+        s = s.iloc[2:] if len(s) > 3 else s.iloc[1:]
+    if len(s) < 2:
+        return float("nan")
+    return float(np.polyfit(np.log(s["dt"]), np.log(s[f"{q}_error"]), 1)[0])
+
+
+def stability(folders: dict[str, Path]) -> pd.DataFrame:
+    """Outcome of every stiff/extreme case: complete or stopped (with the reason), steps
+    reached, worst residual force, and whether any NaN was written."""
+    rows = []
+    for case, f in folders.items():
+        f = Path(f)
+        st = json.loads((f / "run.json").read_text())
+        t = pd.read_parquet(f / "tissue.parquet")
+        c = pd.read_parquet(f / "cells.parquet")
+        num = c.select_dtypes("number")
+        geo_cols = ["area", "perimeter", "M_major", "M_minor", "centroid_x", "centroid_y", "centroid_z"]
+        rows.append({"case": case, "outcome": st["status"], "message": st["message"],
+                     "steps": int(t["step"].iloc[-1]), "area_ratio": float(t["area_total"].iloc[-1] / t["area_total"].iloc[0]),
+                     "worst_residual": float(t["grad_norm"].max()),
+                     "gtol": float(json.loads(st["scene"])["relax"]["gtol"]),
+                     "nan_written": bool(t.select_dtypes("number").drop(columns=["growth_error"], errors="ignore").isna().any().any()
+                                         or num[geo_cols].isna().any().any()),
+                     "min_wall": float(t["min_wall"].min()), "seconds": float(t["seconds"].sum())})
+    return pd.DataFrame(rows)
+
+
+def rest_from_cells(cells: pd.DataFrame):
+    """Material-frame rest tensors rebuilt from the cell table's M0 components."""
+    n = cells[["normal_x", "normal_y", "normal_z"]].to_numpy()
+    ux, uy = geometry.intrinsic_frame(n)
+    m = cells[["M0_xx", "M0_xy", "M0_yy"]].to_numpy()
+    T = (m[:, 0, None, None] * np.einsum("ci,cj->cij", ux, ux)
+         + m[:, 1, None, None] * (np.einsum("ci,cj->cij", ux, uy) + np.einsum("ci,cj->cij", uy, ux))
+         + m[:, 2, None, None] * np.einsum("ci,cj->cij", uy, uy))
+    return T, n
+
+
+def _top_cell(run, step, X, topo, region) -> int:
+    """The cell the run measured its height from (recorded since version 0.1.0; older runs:
+    the primordium cell whose height reproduces the recorded h)."""
+    s = run.summary.set_index("step")
+    if "top_cell" in s:
+        return int(s.loc[step, "top_cell"])
+    from .tissue import Tissue
+
+    C, _ = geometry.centroids(X, topo)
+    h_rec = float(s.loc[step, "height"])
+    cands = np.nonzero(region == 2)[0]
+    dummy = np.zeros((len(region), 3, 3))
+    hs = [measure.height(X, C, Tissue(X, topo, np.zeros(len(X), bool), region, dummy, dummy[:, 0], region * 0.0,
+                                      region * 0.0, int(c))) for c in cands]
+    return int(cands[int(np.argmin(np.abs(np.array(hs) - h_rec)))])
+
+
+def quasi_static(run_folder: Path, n_steps: int, gtol: float) -> pd.DataFrame:
+    """Re-relax saved steps of a run at tolerance ``gtol``; report how far the energy and h move."""
+    from .plots.data import RunData
+    from .run import model_from_scene
+    from .scene import validate
+    from .tissue import Tissue, Topology
+
+    r = RunData(Path(run_folder))
+    scene = validate(r.scene)
+    model = model_from_scene(scene)
+    steps = r.shape_steps
+    pick = steps[np.unique(np.linspace(1, len(steps) - 1, n_steps).astype(int))] if len(steps) > 1 else steps
+    v_all = pd.read_parquet(Path(run_folder) / "vertices.parquet")
+    rows = []
+    for step in pick:
+        X, polys, region = r.mesh(int(step))
+        topo = Topology.from_polygons(polys, len(X))
+        fixed = v_all[v_all["step"] == step].sort_values("vertex")["fixed"].to_numpy()
+        cells = r.cells_at(int(step))
+        T, n = rest_from_cells(cells)
+        tissue = Tissue(X, topo, fixed, region.astype(np.int8), T, n, cells["kappa"].to_numpy(),
+                        cells["area"].to_numpy(), _top_cell(r, int(step), X, topo, region))
+        rest = tissue.rest_for(model.rest_frame)
+        e0 = model.energy.evaluate(X, topo, rest, grad=True)
+        g0 = float(np.abs(e0.grad[~fixed]).max())
+        res = relax(model.energy, topo, rest, X, fixed, RelaxSettings(**{**scene["relax"], "gtol": gtol,
+                                                                        "max_evaluations": 50000}))
+        geo1 = measure.cell_geometry(res.vertices, topo, model.energy.mixed_area)
+        h1 = measure.height(res.vertices, geo1.centroid, tissue)
+        rows.append({"step": int(step), "energy": e0.total, "energy_tight": res.energy,
+                     "energy_change": res.energy - e0.total, "height": h_rec, "height_tight": h1,
+                     "height_change": h1 - h_rec, "max_force": g0, "max_force_tight": res.grad_norm,
+                     "max_vertex_move": float(np.abs(res.vertices - X).max()), "converged": res.converged})
+    return pd.DataFrame(rows)

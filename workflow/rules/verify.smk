@@ -1,0 +1,110 @@
+"""Numerical verification: error against run time (dt, relaxation tolerance, integrator),
+stiff and extreme cases, and a quasi-static re-relaxation of the reference run."""
+import copy
+
+
+def _merge(base, over):
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        out[k] = _merge(out.get(k, {}), v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+V = config["verification"]
+VERIFY = {}
+for _dt in V["dt"]:
+    VERIFY[f"euler_dt{_dt:g}"] = _merge(V["base"], {"growth": {"dt": _dt}, "relax": {"gtol": V["tight_gtol"]}})
+for _dt in V["heun_dt"]:
+    VERIFY[f"heun_dt{_dt:g}"] = _merge(V["base"], {"growth": {"dt": _dt, "integrator": "heun"},
+                                                   "relax": {"gtol": V["tight_gtol"]}})
+for _g in V["gtol"]:
+    VERIFY[f"gtol{_g:g}"] = _merge(V["base"], {"relax": {"gtol": _g}})
+STABILITY = {name: _merge(V["stability_base"], over) for name, over in V["stability"].items()}
+for _name, _sc in {**VERIFY, **STABILITY}.items():
+    _sc["name"] = f"verify-{_name}"
+    _sc.setdefault("seed", config["seed"])
+
+
+wildcard_constraints:
+    case=r"[A-Za-z0-9_.\-]+",
+
+
+rule verify_run:
+    output:
+        tissue="results/verification/runs/{case}/tissue.parquet",
+        cells="results/verification/runs/{case}/cells.parquet",
+        vertices="results/verification/runs/{case}/vertices.parquet",
+        faces="results/verification/runs/{case}/faces.parquet",
+    params:
+        scene=lambda w: {**VERIFY, **STABILITY}[w.case],
+    log:
+        "logs/verify/{case}.log",
+    benchmark:
+        "results/benchmarks/verify/{case}.tsv"
+    resources:
+        mem_mb=1500,
+        runtime=60,
+    script:
+        "../scripts/simulate.py"
+
+
+rule verify_workprecision:
+    input:
+        runs=expand("results/verification/runs/{case}/tissue.parquet", case=VERIFY),
+        cells=expand("results/verification/runs/{case}/cells.parquet", case=VERIFY),
+    output:
+        csv="results/verification/work_precision.csv",
+        png=report("results/verification/work_precision.png", caption="../report/verify_work_precision.rst",
+                   category="Verification"),
+        pdf="results/verification/work_precision.pdf",
+    params:
+        cases=list(VERIFY),
+    log:
+        "logs/verify/work_precision.log",
+    script:
+        "../scripts/verify_workprecision.py"
+
+
+rule verify_stability:
+    input:
+        expand("results/verification/runs/{case}/tissue.parquet", case=STABILITY),
+    output:
+        csv="results/verification/stability.csv",
+        png=report("results/verification/stability.png", caption="../report/verify_stability.rst",
+                   category="Verification"),
+        pdf="results/verification/stability.pdf",
+    params:
+        cases=list(STABILITY),
+    log:
+        "logs/verify/stability.log",
+    script:
+        "../scripts/verify_stability.py"
+
+
+_kf, _ks = config["grids"]["eta_sweep"]["rates"]["rg4.8"]
+REFERENCE_RUN = run_dir(_point(kappa_f=_kf, kappa_s=_ks, eta=config["figures"]["feedback_eta"]), SEEDS[0])
+
+
+rule verify_quasistatic:
+    input:
+        tissue=f"{REFERENCE_RUN}/tissue.parquet",
+        cells=f"{REFERENCE_RUN}/cells.parquet",
+        vertices=f"{REFERENCE_RUN}/vertices.parquet",
+        faces=f"{REFERENCE_RUN}/faces.parquet",
+    output:
+        csv=report("results/verification/quasi_static.csv", caption="../report/verify_quasi_static.rst",
+                   category="Verification"),
+    params:
+        steps=V["quasi_static_steps"],
+        gtol=V["tight_gtol"],
+    log:
+        "logs/verify/quasi_static.log",
+    script:
+        "../scripts/verify_quasistatic.py"
+
+
+rule verify:
+    input:
+        rules.verify_workprecision.output,
+        rules.verify_stability.output,
+        rules.verify_quasistatic.output,
