@@ -21,7 +21,7 @@ import yaml
 DEFAULTS: dict[str, Any] = {
     "name": "default",
     "seed": 1,
-    "lattice": {"rings": 10, "radius": None, "flat": False, "jitter": 0.0, "pinch_wall": None},
+    "lattice": {"rings": 10, "radius": None, "flat": False, "jitter": 1e-6, "pinch_wall": None},
     "primordium": {"axial": [-3, 4]},
     "mechanics": {"mu": 1.0, "lam": 0.0, "mu_b": 0.1, "pressure": 0.0125875, "H0": 0.0,
                   "mixed_area": "barycentric", "gap_smoothing": 1e-3,
