@@ -31,6 +31,7 @@ rule all:
         expand("results/figures/{label}.png", label=FIGURES),
         "results/tables/table_s1.csv",
         "results/tables/table_s2.csv",
+        "results/tables/run_statistics.csv",
         "results/claims.csv",
         rules.verify.input,
     default_target: True

@@ -1,6 +1,8 @@
 """Tables S1 and S2 of the supplement."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 
@@ -88,3 +90,22 @@ def render_table(t: pd.DataFrame, png: str, title: str) -> None:
     ax.set_title(title, fontsize=9)
     fig.savefig(png, dpi=160, bbox_inches="tight", metadata={"Software": None})
     plt.close(fig)
+
+
+def run_statistics(folders, benchmarks_dir) -> pd.DataFrame:
+    """One row per run: status, steps, final A_T, Snakemake wall time (if benchmarked),
+    relaxation seconds and evaluations, worst final force; slowest first."""
+    import json
+
+    rows = []
+    for f in folders:
+        t = pd.read_parquet(f / "tissue.parquet")
+        st = json.loads((f / "run.json").read_text()) if (f / "run.json").exists() else {}
+        bench = list(Path(benchmarks_dir).rglob(f"{f.name}.tsv"))
+        wall = float(pd.read_csv(bench[0], sep="\t")["s"].iloc[0]) if bench else float("nan")
+        rows.append({"run": f.name, "status": st.get("status", "?"), "steps": int(t["step"].iloc[-1]),
+                     "final_area_total": float(t["area_total"].iloc[-1]), "wall_seconds": wall,
+                     "relax_seconds": float(t["seconds"].sum()), "evaluations": int(t["evaluations"].sum()),
+                     "evaluations_per_step": float(t["evaluations"].iloc[1:].mean()) if len(t) > 1 else float("nan"),
+                     "worst_final_force": float(t["grad_norm"].max()), "message": st.get("message", "")})
+    return pd.DataFrame(rows).sort_values("wall_seconds", ascending=False, na_position="last").reset_index(drop=True)

@@ -12,5 +12,7 @@ rule summarise:
     resources:
         mem_mb=1000,
         runtime=5,
+    conda:
+        "../envs/simulator.yaml"
     script:
         "../scripts/summarise.py"

@@ -59,7 +59,8 @@ wildcard_constraints:
 def run_dir(point, seed):
     """Folder of one run, formatted as the Paramspace formats its instances."""
     values = dict(point, seed=seed)
-    return f"{RUNS_DIR}/" + "_".join(f"{k}~{values[k]}" for k in PARAMS)
+    name = "_".join(f"{k}~{values[k]}" for k in PARAMS)
+    return f"{RUNS_DIR}/{name}"
 
 
 def set_files(name, filename):
@@ -71,7 +72,7 @@ def scene_for(wildcards):
     """The complete scene of one run: the base keys plus its point's parameters."""
     inst = RUNSPACE.instance(wildcards)
     scene = copy.deepcopy(config["base"])
-    scene["name"] = f"{SCENE}-" + RUNSPACE.wildcard_pattern.format(**wildcards)
+    scene["name"] = f"{SCENE}-{RUNSPACE.wildcard_pattern.format(**wildcards)}"
     scene["seed"] = int(inst["seed"])
     growth = scene.setdefault("growth", {})
     growth.update(kappa_f=float(inst["kappa_f"]), kappa_s=float(inst["kappa_s"]), eta=float(inst["eta"]))
@@ -84,6 +85,19 @@ def scene_for(wildcards):
 
 def all_run_files(filename):
     return [f"{RUNS_DIR}/{pattern}/{filename}" for pattern in RUNSPACE.instance_patterns]
+
+
+def figure_inputs(needs):
+    """Named inputs of a figure: for every grid it reads, the files of all its runs."""
+    return {name: [f for fn in files for f in set_files(name, fn)] for name, files in needs.items()}
+
+
+def merge_dicts(base, over):
+    """Nested merge of scene mappings (``over`` wins)."""
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        out[k] = merge_dicts(out.get(k, {}), v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
 
 
 def figure_params():

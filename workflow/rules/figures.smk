@@ -40,17 +40,13 @@ FIGURES = {
 }
 
 
-def _inputs(needs):
-    return {name: [f for fn in files for f in set_files(name, fn)] for name, files in needs.items()}
-
-
 for _label, _needs in FIGURES.items():
 
     rule:
         name:
             f"fig_{_label.replace('-', '_')}"
         input:
-            **_inputs(_needs),
+            **figure_inputs(_needs),
         output:
             pdf=f"results/figures/{_label}.pdf",
             png=report(f"results/figures/{_label}.png", caption=f"../report/fig_{_label}.rst",
@@ -64,6 +60,8 @@ for _label, _needs in FIGURES.items():
         resources:
             mem_mb=2000,
             runtime=10,
+        conda:
+            "../envs/simulator.yaml"
         script:
             "../scripts/figure.py"
 
@@ -88,5 +86,7 @@ rule claims:
         settings=figure_params(),
     log:
         "logs/claims.log",
+    conda:
+        "../envs/simulator.yaml"
     script:
         "../scripts/claims.py"

@@ -17,5 +17,7 @@ rule simulate:
     resources:
         mem_mb=1500,
         runtime=120,
+    conda:
+        "../envs/simulator.yaml"
     script:
         "../scripts/simulate.py"

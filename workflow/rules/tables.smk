@@ -13,6 +13,8 @@ rule tab_simulationparameters:
         replicates=config["replicates"],
     log:
         "logs/tables/table_s1.log",
+    conda:
+        "../envs/simulator.yaml"
     script:
         "../scripts/table_s1.py"
 
@@ -28,5 +30,23 @@ rule tab_growthratiotable:
         settings=figure_params(),
     log:
         "logs/tables/table_s2.log",
+    conda:
+        "../envs/simulator.yaml"
     script:
         "../scripts/table_s2.py"
+
+
+rule tab_runstatistics:
+    input:
+        all_run_files("tissue.parquet"),
+    output:
+        csv=report("results/tables/run_statistics.csv", caption="../report/run_statistics.rst", category="Tables"),
+        md="results/tables/run_statistics.md",
+    params:
+        benchmarks="results/benchmarks",
+    log:
+        "logs/tables/run_statistics.log",
+    conda:
+        "../envs/simulator.yaml"
+    script:
+        "../scripts/run_statistics.py"

@@ -1,25 +1,15 @@
 """Numerical verification: error against run time (dt, relaxation tolerance, integrator),
 stiff and extreme cases, and a quasi-static re-relaxation of the reference run."""
-import copy
-
-
-def _merge(base, over):
-    out = copy.deepcopy(base)
-    for k, v in over.items():
-        out[k] = _merge(out.get(k, {}), v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-    return out
-
-
 V = config["verification"]
 VERIFY = {}
 for _dt in V["dt"]:
-    VERIFY[f"euler_dt{_dt:g}"] = _merge(V["base"], {"growth": {"dt": _dt}, "relax": {"gtol": V["tight_gtol"]}})
+    VERIFY[f"euler_dt{_dt:g}"] = merge_dicts(V["base"], {"growth": {"dt": _dt}, "relax": {"gtol": V["tight_gtol"]}})
 for _dt in V["heun_dt"]:
-    VERIFY[f"heun_dt{_dt:g}"] = _merge(V["base"], {"growth": {"dt": _dt, "integrator": "heun"},
+    VERIFY[f"heun_dt{_dt:g}"] = merge_dicts(V["base"], {"growth": {"dt": _dt, "integrator": "heun"},
                                                    "relax": {"gtol": V["tight_gtol"]}})
 for _g in V["gtol"]:
-    VERIFY[f"gtol{_g:g}"] = _merge(V["base"], {"relax": {"gtol": _g}})
-STABILITY = {name: _merge(V["stability_base"], over) for name, over in V["stability"].items()}
+    VERIFY[f"gtol{_g:g}"] = merge_dicts(V["base"], {"relax": {"gtol": _g}})
+STABILITY = {name: merge_dicts(V["stability_base"], over) for name, over in V["stability"].items()}
 for _name, _sc in {**VERIFY, **STABILITY}.items():
     _sc["name"] = f"verify-{_name}"
     _sc.setdefault("seed", config["seed"])
@@ -44,6 +34,8 @@ rule verify_run:
     resources:
         mem_mb=1500,
         runtime=60,
+    conda:
+        "../envs/simulator.yaml"
     script:
         "../scripts/simulate.py"
 
@@ -61,6 +53,8 @@ rule verify_workprecision:
         cases=list(VERIFY),
     log:
         "logs/verify/work_precision.log",
+    conda:
+        "../envs/simulator.yaml"
     script:
         "../scripts/verify_workprecision.py"
 
@@ -77,6 +71,8 @@ rule verify_stability:
         cases=list(STABILITY),
     log:
         "logs/verify/stability.log",
+    conda:
+        "../envs/simulator.yaml"
     script:
         "../scripts/verify_stability.py"
 
@@ -99,6 +95,8 @@ rule verify_quasistatic:
         gtol=V["tight_gtol"],
     log:
         "logs/verify/quasi_static.log",
+    conda:
+        "../envs/simulator.yaml"
     script:
         "../scripts/verify_quasistatic.py"
 
