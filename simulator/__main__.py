@@ -1,7 +1,13 @@
-"""Command line: ``python -m simulator {run,measure} ...`` (``--help`` on each)."""
+"""Command line: ``python -m simulator {run,measure,export} ...`` (``--help`` on each).
+
+Exit codes: 0 done, 1 the physics stopped the run, 2 bad input (scene, mesh, run folder to
+export, a path that cannot be read or written), 3 the run folder is being written by another
+process, 4 the disk is full, 130 interrupted; the error is one line on stderr.
+"""
 from __future__ import annotations
 
 import argparse
+import errno
 import sys
 from pathlib import Path
 
@@ -44,6 +50,31 @@ def _cmd_measure(args) -> int:
     return 0
 
 
+def _cmd_export(args) -> int:
+    from .export import export_run
+
+    files = export_run(args.run_dir, args.format, args.step, args.out, binary=not args.ascii)
+    steps = [f for f in files if f.suffix != ".pvd"]
+    index = [f for f in files if f.suffix == ".pvd"]
+    where = files[0].parent if files else args.out
+    print(f"{len(steps)} step(s) of {args.run_dir} as {args.format} -> {where}"
+          + (f" (ParaView index {index[0].name})" if index else ""))
+    return 0
+
+
+def _disk_full(e: BaseException) -> bool:
+    """An OSError (or one in its cause/context chain) that says the disk is full."""
+    seen = set()
+    while e is not None and id(e) not in seen:
+        seen.add(id(e))
+        if isinstance(e, OSError) and (e.errno in (errno.ENOSPC, errno.EDQUOT)
+                                       or "No space left on device" in str(e)
+                                       or "Disk quota exceeded" in str(e)):
+            return True
+        e = e.__cause__ or e.__context__
+    return False
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m simulator",
                                 description="3D vertex model of shoot apical meristem growth.")
@@ -64,10 +95,23 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--mixed-area", default="meyer", choices=["meyer", "barycentric"],
                    help="node areas for the curvature (default: meyer)")
     m.set_defaults(func=_cmd_measure)
+    x = sub.add_parser("export", help="export a run folder for ParaView (vtp) or MorphoGraphX (ply)",
+                       description="Write the tissue at the saved steps of a run folder as polygon cells "
+                                   "with per-cell values (region, area, principal stresses and the major "
+                                   "stress axis, radial/orthoradial stress, growth and stiffness, mean and "
+                                   "Gaussian curvature): one .vtp per step and a .pvd index (timestep = "
+                                   "step) for ParaView, or one ASCII .ply per step with face properties.")
+    x.add_argument("run_dir", metavar="RUN_DIR", help="a finished run folder (python -m simulator run --out)")
+    x.add_argument("--format", required=True, choices=["vtp", "ply"], help="file format")
+    x.add_argument("--step", type=int, default=None, help="export this saved step only (default: all)")
+    x.add_argument("--out", default=None, help="folder to write (default: RUN_DIR/export)")
+    x.add_argument("--ascii", action="store_true", help="vtp: ASCII arrays instead of base64 binary")
+    x.set_defaults(func=_cmd_export)
     return p
 
 
 def main(argv=None) -> int:
+    from .export import ExportError
     from .io import RunFolderBusy
     from .obj import MeshError
     from .run import SimulationError
@@ -76,7 +120,7 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (SceneError, MeshError) as e:
+    except (SceneError, MeshError, ExportError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except RunFolderBusy as e:
@@ -85,6 +129,15 @@ def main(argv=None) -> int:
     except SimulationError as e:
         print(f"simulation stopped: {e}", file=sys.stderr)
         return 1
+    except OSError as e:
+        if not _disk_full(e):   # an input or output path that cannot be read or written
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        first = (str(e).strip().splitlines() or [type(e).__name__])[0]
+        hint = "; free some space and rerun" + (" with --resume" if args.command == "run" else "")
+        where = f" while writing {args.out}" if getattr(args, "out", None) else ""
+        print(f"error: disk full (no space left on device){where}: {first}{hint}", file=sys.stderr)
+        return 4
     except KeyboardInterrupt:
         print("interrupted; resume with --resume", file=sys.stderr)
         return 130

@@ -49,8 +49,9 @@ def read_obj(path: str | Path) -> tuple[np.ndarray, Topology]:
                 xyz = [float(p) for p in parts[1:4]]
             except ValueError:
                 raise MeshError(f"{path}:{lineno}: non-numeric vertex coordinate in {line.strip()!r}") from None
-            if not all(np.isfinite(xyz)):
-                raise MeshError(f"{path}:{lineno}: vertex coordinate is not finite in {line.strip()!r}")
+            if not all(np.isfinite(xyz)) or max(abs(v) for v in xyz) > 1e100:
+                raise MeshError(f"{path}:{lineno}: vertex coordinate is not finite or beyond 1e100 in "
+                                f"{line.strip()!r}")
             verts.append(xyz)
             if len(verts) > MAX_VERTICES:
                 raise MeshError(f"{path}: more than {MAX_VERTICES} vertices")

@@ -99,6 +99,20 @@ SCHEMA = _obj({
 })
 
 
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that also reads ``1e-6`` (no dot) as a float, as YAML 1.2 and users do."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    __import__("re").compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+    |\.[0-9_]+(?:[eE][-+][0-9]+)?
+    |[-+]?\.(?:inf|Inf|INF)
+    |\.(?:nan|NaN|NAN))$""", __import__("re").X),
+    list("-+0123456789."))
+
+
 class SceneError(ValueError):
     """An invalid scene; the message names the field and what is allowed."""
 
@@ -178,15 +192,23 @@ def _describe(err: jsonschema.ValidationError) -> str:
     return f"field '{field}': {err.message}"
 
 
-def _check_finite(d, path=""):
+def _check_finite(d, path="", depth=0):
+    if depth > 20:
+        raise SceneError(f"field '{path}' is nested too deeply (or refers to itself)")
     if isinstance(d, dict):
         for k, v in d.items():
-            _check_finite(v, f"{path}.{k}" if path else str(k))
+            _check_finite(v, f"{path}.{k}" if path else str(k), depth + 1)
     elif isinstance(d, list):
         for i, v in enumerate(d):
-            _check_finite(v, f"{path}.{i}")
-    elif isinstance(d, float) and not math.isfinite(d):
-        raise SceneError(f"field '{path}' must be a finite number; got {d!r}")
+            _check_finite(v, f"{path}.{i}", depth + 1)
+    elif isinstance(d, (int, float)) and not isinstance(d, bool):
+        try:
+            ok = math.isfinite(float(d))
+        except OverflowError:
+            ok = False
+        if not ok:
+            shown = repr(d) if isinstance(d, float) else f"an integer of {len(str(abs(d)))} digits"
+            raise SceneError(f"field '{path}' must be a finite number within float range; got {shown}")
 
 
 def validate(data: Any, source: str = "scene") -> Scene:
@@ -222,10 +244,8 @@ def _check_semantics(d: dict, source: str) -> None:
     from .lattice import hex_distance
 
     L = d["lattice"]["rings"]
-    q, r = d["primordium"]["axial"]
-    import numpy as np
-
-    if hex_distance(np.array([[q, r]]), (0, 0))[0] >= L:
+    q, r = (int(v) for v in d["primordium"]["axial"])
+    if (abs(q) + abs(r) + abs(q + r)) // 2 >= L:   # Python ints: no overflow
         raise SceneError(
             f"{source}: field 'primordium.axial' {[q, r]} is not a cell of a lattice with {L} rings "
             f"(allowed: hex distance from the centre (|q|+|r|+|q+r|)/2 <= {L - 1})")
@@ -239,7 +259,13 @@ def load_scene(path: str | Path) -> Scene:
     if not path.is_file():
         raise SceneError(f"scene file {str(path)!r} does not exist")
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml.load(path.read_text(), Loader=_Loader)
     except yaml.YAMLError as e:
         raise SceneError(f"{path}: not valid YAML ({e.__class__.__name__}: {str(e).splitlines()[0]})") from None
+    except UnicodeDecodeError:
+        raise SceneError(f"{path}: not a UTF-8 text file") from None
+    except RecursionError:
+        raise SceneError(f"{path}: YAML nested too deeply or referring to itself") from None
+    except ValueError as e:   # e.g. an integer literal beyond Python's digit limit
+        raise SceneError(f"{path}: a value cannot be read ({str(e).splitlines()[0][:80]})") from None
     return validate(data, str(path))

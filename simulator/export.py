@@ -1,0 +1,412 @@
+"""Export a run folder for ParaView (VTK XML PolyData + PVD) or MorphoGraphX (PLY).
+
+A run folder (:mod:`simulator.io`) keeps the cell polygons (``faces.parquet``) and the vertex
+positions (``vertices.parquet``) at the steps its scene saves (``output.vertices_every`` and
+the last step), and one row per cell per step in ``cells.parquet``. :func:`export_run` writes,
+for every saved step (or one), the tissue as polygon cells carrying the per-cell values of
+:data:`CELL_FIELDS`:
+
+``vtp``
+    ``tissue_<step>.vtp``, one VTK XML PolyData file per step (cells as ``Polys`` of any
+    number of sides, cell data, the ``fixed`` flag as point data, ``step`` and ``time`` as
+    field data), and ``tissue.pvd``, the ParaView collection with ``timestep`` = step (written
+    when all saved steps are exported). meshio 5.3 writes no ``.vtp``, so the XML is written
+    here with :mod:`xml.etree` (base64 binary, little-endian, UInt64 headers; or ASCII).
+``ply``
+    ``tissue_<step>.ply``, ASCII PLY (float64 numbers in shortest round-trip form, exact on
+    reading) with the per-cell values as ``face`` properties, ``label`` = cell + 1 as
+    MorphoGraphX numbers cells. meshio 5.3's PLY writer drops cell data and its binary reader
+    does not read face properties, so the file is written here; faces are sorted by number
+    of sides (stable), which is the order in which meshio's ASCII reader returns them, and the
+    ``cell`` property gives each face's cell id.
+
+Every file is written atomically (temporary name, fsync, rename), like the run tables.
+"""
+from __future__ import annotations
+
+import base64
+import os
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+
+from . import io
+
+FORMATS = ("vtp", "ply")
+
+#: (name in the exported file, columns of ``cells.parquet``); a 3-column entry is a 3-vector
+CELL_FIELDS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("cell", ("cell",)),
+    ("region", ("region",)),
+    ("area", ("area",)),
+    ("stress_major", ("stress_major",)),
+    ("stress_minor", ("stress_minor",)),
+    ("stress_axis", ("stress_axis_x", "stress_axis_y", "stress_axis_z")),
+    ("stress_radial", ("stress_radial",)),
+    ("stress_orthoradial", ("stress_orthoradial",)),
+    ("growth_radial", ("growth_radial",)),
+    ("growth_orthoradial", ("growth_orthoradial",)),
+    ("mean_curvature", ("mean_curvature",)),
+    ("gaussian_curvature", ("gaussian_curvature",)),
+    ("stiffness_radial", ("stiffness_radial",)),
+    ("stiffness_orthoradial", ("stiffness_orthoradial",)),
+)
+REQUIRED_FIELDS = ("cell", "region", "area")
+INT_FIELDS = ("cell", "region")
+
+
+class ExportError(ValueError):
+    """A run folder that cannot be exported; the message says which file or step and why."""
+
+
+@dataclass(frozen=True)
+class Frame:
+    """The tissue at one saved step.
+
+    ``polygons`` lists the vertex indices of every cell, in cell-id order (counter-clockwise
+    seen from outside); ``cell_data`` maps the names of :data:`CELL_FIELDS` present in the
+    run to arrays of shape (n_cells,) or (n_cells, 3).
+    """
+
+    step: int
+    time: float
+    points: np.ndarray
+    fixed: np.ndarray
+    polygons: list[np.ndarray]
+    cell_data: dict[str, np.ndarray]
+
+    @property
+    def sides(self) -> np.ndarray:
+        return np.array([len(p) for p in self.polygons], dtype=np.int64)
+
+
+# ---------------------------------------------------------------------------------------
+# Reading a run folder
+# ---------------------------------------------------------------------------------------
+def _read(run: Path, name: str, columns=None):
+    path = run / f"{name}.parquet"
+    if not path.is_file():
+        status = ""
+        st = run / "run.json"
+        if st.is_file():
+            import json
+
+            try:
+                s = json.loads(st.read_text()).get("status", "?")
+            except ValueError:
+                s = "unreadable run.json"
+            status = (f" (run status: {s}; the tables are written when the run ends)"
+                      if s == "running" else f" (run status: {s})")
+        raise ExportError(f"run folder {str(run)!r} has no {name}.parquet{status}")
+    try:
+        if columns is not None:
+            have = set(pq.read_schema(path).names)
+            missing = [c for c in columns if c not in have]
+            if missing:
+                raise ExportError(f"{path}: missing column(s) {missing}")
+        return pq.read_table(path, columns=columns).to_pandas()
+    except ExportError:
+        raise
+    except Exception as e:  # pyarrow raises several types for a damaged file
+        raise ExportError(f"{path}: not a readable Parquet table ({type(e).__name__}: {e})") from None
+
+
+def saved_steps(run_dir: str | Path) -> list[int]:
+    """The steps at which the run folder holds the cell polygons and vertex positions."""
+    run = Path(run_dir)
+    faces = _read(run, "faces", ["step"])
+    verts = _read(run, "vertices", ["step"])
+    return sorted(set(faces["step"].tolist()) & set(verts["step"].tolist()))
+
+
+def load_frames(run_dir: str | Path, step: int | None = None) -> list[Frame]:
+    """The tissue at every saved step of a run folder (or at ``step`` only).
+
+    Raises
+    ------
+    ExportError
+        If the folder is not a finished run, a table is damaged or inconsistent, or ``step``
+        is not a saved step (the message lists the saved steps).
+    """
+    run = Path(run_dir)
+    if not run.is_dir():
+        raise ExportError(f"run folder {str(run)!r} does not exist")
+    verts = _read(run, "vertices", ["step", "vertex", "x", "y", "z", "fixed"])
+    faces = _read(run, "faces", ["step", "cell", "corner", "vertex"])
+    schema = set(pq.read_schema(run / "cells.parquet").names) if (run / "cells.parquet").is_file() else set()
+    present = [(n, cols) for n, cols in CELL_FIELDS if all(c in schema for c in cols)]
+    missing = [n for n in REQUIRED_FIELDS if n not in {p[0] for p in present}]
+    cell_cols = ["step"] + [c for _, cols in present for c in cols]
+    cells = _read(run, "cells", cell_cols if not missing else ["step", *REQUIRED_FIELDS])
+    times = {}
+    if (run / "tissue.parquet").is_file():
+        t = _read(run, "tissue", ["step", "time"])
+        times = dict(zip(t["step"].tolist(), t["time"].tolist()))
+
+    steps = sorted(set(faces["step"].tolist()) & set(verts["step"].tolist()))
+    if not steps:
+        raise ExportError(f"run folder {str(run)!r} holds no saved step (faces.parquet / vertices.parquet are empty)")
+    if step is not None:
+        if step not in steps:
+            raise ExportError(f"step {step} is not saved in {str(run)!r}; saved steps: {_steps_text(steps)}")
+        steps = [step]
+
+    frames = []
+    vg, fg, cg = verts.groupby("step"), faces.groupby("step"), cells.groupby("step")
+    for s in steps:
+        v = vg.get_group(s).sort_values("vertex", kind="stable")
+        n = len(v)
+        if not np.array_equal(v["vertex"].to_numpy(), np.arange(n)):
+            raise ExportError(f"vertices.parquet, step {s}: vertex ids are not 0..{n - 1}")
+        points = v[["x", "y", "z"]].to_numpy(dtype=np.float64)
+        f = fg.get_group(s).sort_values(["cell", "corner"], kind="stable")
+        cell_ids = f["cell"].to_numpy()
+        vidx = f["vertex"].to_numpy(dtype=np.int64)
+        if len(vidx) and (vidx.min() < 0 or vidx.max() >= n):
+            raise ExportError(f"faces.parquet, step {s}: vertex index out of range (the step has {n} vertices)")
+        ids, starts, counts = np.unique(cell_ids, return_index=True, return_counts=True)
+        n_cells = len(ids)
+        if not np.array_equal(ids, np.arange(n_cells)):
+            raise ExportError(f"faces.parquet, step {s}: cell ids are not 0..{n_cells - 1}")
+        corners = f["corner"].to_numpy()
+        if not np.array_equal(corners, np.arange(len(corners)) - np.repeat(starts, counts)) or np.any(counts < 3):
+            raise ExportError(f"faces.parquet, step {s}: every cell needs corners 0..k-1 with k >= 3")
+        polygons = np.split(vidx, starts[1:])
+        if s not in cg.groups:
+            raise ExportError(f"cells.parquet has no row for saved step {s}")
+        c = cg.get_group(s).sort_values("cell", kind="stable")
+        if not np.array_equal(c["cell"].to_numpy(), np.arange(n_cells)):
+            raise ExportError(f"cells.parquet, step {s}: {len(c)} rows do not match the {n_cells} cells "
+                              f"of faces.parquet")
+        data = {}
+        for name, cols in present:
+            a = c[list(cols)].to_numpy()
+            a = a[:, 0] if len(cols) == 1 else a
+            data[name] = a.astype(np.int32 if name in INT_FIELDS else np.float64)
+        frames.append(Frame(int(s), float(times.get(s, s)), points, v["fixed"].to_numpy(dtype=bool),
+                            polygons, data))
+    return frames
+
+
+def _steps_text(steps) -> str:
+    steps = list(steps)
+    if len(steps) > 20:
+        return ", ".join(map(str, steps[:10])) + f", ... ({len(steps)} steps) ..., " + ", ".join(map(str, steps[-5:]))
+    return ", ".join(map(str, steps))
+
+
+# ---------------------------------------------------------------------------------------
+# VTK XML PolyData and the PVD collection
+# ---------------------------------------------------------------------------------------
+_VTK_TYPES = {np.dtype("<f8"): "Float64", np.dtype("<f4"): "Float32", np.dtype("<i8"): "Int64",
+              np.dtype("<i4"): "Int32", np.dtype("<u1"): "UInt8", np.dtype("<i1"): "Int8"}
+
+
+def _data_array(parent, name: str, a: np.ndarray, binary: bool) -> ET.Element:
+    a = np.ascontiguousarray(a)
+    a = a.astype(a.dtype.newbyteorder("<"), copy=False)
+    comps = 1 if a.ndim == 1 else a.shape[1]
+    el = ET.SubElement(parent, "DataArray", type=_VTK_TYPES[a.dtype], Name=name,
+                       NumberOfComponents=str(comps), format="binary" if binary else "ascii")
+    if binary:
+        raw = a.tobytes()
+        el.text = base64.b64encode(np.uint64(len(raw)).astype("<u8").tobytes() + raw).decode("ascii")
+    elif a.dtype.kind == "f":
+        el.text = " ".join(repr(float(x)) for x in a.ravel())   # shortest exact decimal
+    else:
+        el.text = " ".join(str(int(x)) for x in a.ravel())
+    return el
+
+
+def vtp_bytes(points: np.ndarray, polygons, cell_data: dict | None = None, point_data: dict | None = None,
+              field_data: dict | None = None, binary: bool = True) -> bytes:
+    """A VTK XML PolyData document: ``polygons`` (lists of point indices, any sizes) as Polys."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    polygons = [np.asarray(p, dtype=np.int64) for p in polygons]
+    sides = np.array([len(p) for p in polygons], dtype=np.int64)
+    conn = np.concatenate(polygons) if polygons else np.zeros(0, np.int64)
+    root = ET.Element("VTKFile", type="PolyData", version="1.0", byte_order="LittleEndian",
+                      header_type="UInt64")
+    poly = ET.SubElement(root, "PolyData")
+    if field_data:
+        fd = ET.SubElement(poly, "FieldData")
+        for k, v in field_data.items():
+            v = np.atleast_1d(np.asarray(v))
+            _data_array(fd, k, v, binary).set("NumberOfTuples", str(v.shape[0]))
+    piece = ET.SubElement(poly, "Piece", NumberOfPoints=str(len(points)), NumberOfVerts="0", NumberOfLines="0",
+                          NumberOfStrips="0", NumberOfPolys=str(len(polygons)))
+    if point_data:
+        pd_el = ET.SubElement(piece, "PointData")
+        for k, v in point_data.items():
+            _data_array(pd_el, k, np.asarray(v), binary)
+    if cell_data:
+        attrs = {}
+        scal = [k for k, v in cell_data.items() if np.ndim(v) == 1]
+        vec = [k for k, v in cell_data.items() if np.ndim(v) == 2 and np.shape(v)[1] == 3]
+        if "region" in scal:
+            attrs["Scalars"] = "region"
+        if vec:
+            attrs["Vectors"] = vec[0]
+        cd_el = ET.SubElement(piece, "CellData", **attrs)
+        for k, v in cell_data.items():
+            v = np.asarray(v)
+            if len(v) != len(polygons):
+                raise ValueError(f"cell data {k!r} has {len(v)} values for {len(polygons)} polygons")
+            _data_array(cd_el, k, v, binary)
+    pts = ET.SubElement(piece, "Points")
+    _data_array(pts, "Points", points, binary)
+    polys = ET.SubElement(piece, "Polys")
+    _data_array(polys, "connectivity", conn, binary)
+    _data_array(polys, "offsets", np.cumsum(sides), binary)
+    ET.indent(root)
+    return ET.tostring(root, encoding="utf-8", xml_declaration=True) + b"\n"
+
+
+def write_vtp(path: str | Path, points, polygons, cell_data=None, point_data=None, field_data=None,
+              binary: bool = True) -> Path:
+    """Write a ``.vtp`` file atomically (see :func:`vtp_bytes`)."""
+    doc = vtp_bytes(points, polygons, cell_data, point_data, field_data, binary)
+    _write_bytes(Path(path), doc)
+    return Path(path)
+
+
+def write_pvd(path: str | Path, entries) -> Path:
+    """Write a ParaView collection: ``entries`` are (timestep, file name relative to ``path``)."""
+    root = ET.Element("VTKFile", type="Collection", version="0.1", byte_order="LittleEndian")
+    coll = ET.SubElement(root, "Collection")
+    for t, f in entries:
+        ET.SubElement(coll, "DataSet", timestep=repr(t) if isinstance(t, float) else str(t),
+                      group="", part="0", file=str(f))
+    ET.indent(root)
+    _write_bytes(Path(path), ET.tostring(root, encoding="utf-8", xml_declaration=True) + b"\n")
+    return Path(path)
+
+
+# ---------------------------------------------------------------------------------------
+# PLY
+# ---------------------------------------------------------------------------------------
+def _fmt(a: np.ndarray) -> list[str]:
+    if a.dtype.kind == "f":
+        return [repr(float(x)) for x in a]
+    return [str(int(x)) for x in a]
+
+
+def ply_text(points: np.ndarray, polygons, cell_data: dict | None = None, point_data: dict | None = None,
+             comments=()) -> str:
+    """ASCII PLY with per-face properties; faces sorted by number of sides (stable).
+
+    3-vectors in ``cell_data`` become three properties ``<name>_x``, ``_y``, ``_z``. Integer
+    arrays become ``int`` properties, floating ones ``double``. A ``label`` property (cell
+    number + 1) is added for MorphoGraphX unless ``cell_data`` holds one.
+    """
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    polygons = [np.asarray(p, dtype=np.int64) for p in polygons]
+    sides = np.array([len(p) for p in polygons], dtype=np.int64)
+    if len(sides) and sides.max() > 255:
+        raise ValueError("a PLY face list with a uchar count holds at most 255 vertices")
+    order = np.argsort(sides, kind="stable")
+    props: list[tuple[str, np.ndarray]] = []
+    cell_data = dict(cell_data or {})
+    if "label" not in cell_data:
+        props.append(("label", np.arange(1, len(polygons) + 1, dtype=np.int32)))
+    for k, v in cell_data.items():
+        v = np.asarray(v)
+        if len(v) != len(polygons):
+            raise ValueError(f"cell data {k!r} has {len(v)} values for {len(polygons)} polygons")
+        if v.ndim == 1:
+            props.append((k, v))
+        else:
+            props += [(f"{k}_{c}", v[:, i]) for i, c in enumerate("xyz"[: v.shape[1]])]
+    vprops = [(k, np.asarray(v)) for k, v in (point_data or {}).items()]
+
+    def ptype(a):
+        if a.dtype == bool or a.dtype.kind == "u" and a.dtype.itemsize == 1:
+            return "uchar"
+        return "int" if a.dtype.kind in "iu" else "double"
+
+    head = ["ply", "format ascii 1.0"] + [f"comment {c}" for c in comments]
+    head += [f"element vertex {len(points)}", "property double x", "property double y", "property double z"]
+    head += [f"property {ptype(a)} {k}" for k, a in vprops]
+    head += [f"element face {len(polygons)}", "property list uchar int vertex_indices"]
+    head += [f"property {ptype(a)} {k}" for k, a in props]
+    head.append("end_header")
+    cols = [_fmt(points[:, i]) for i in range(3)] + [_fmt(a.astype(np.int64) if a.dtype == bool else a)
+                                                     for _, a in vprops]
+    lines = head + [" ".join(row) for row in zip(*cols)]
+    pcols = [_fmt(a[order]) for _, a in props]
+    for j, i in enumerate(order):
+        p = polygons[i]
+        lines.append(" ".join([str(len(p)), *map(str, p.tolist()), *(c[j] for c in pcols)]))
+    return "\n".join(lines) + "\n"
+
+
+def write_ply(path: str | Path, points, polygons, cell_data=None, point_data=None, comments=()) -> Path:
+    """Write an ASCII ``.ply`` file atomically (see :func:`ply_text`)."""
+    _write_bytes(Path(path), ply_text(points, polygons, cell_data, point_data, comments).encode("ascii"))
+    return Path(path)
+
+
+def _write_bytes(path: Path, data: bytes) -> None:
+    umask = os.umask(0)
+    os.umask(umask)
+
+    def w(tmp):
+        with open(tmp, "wb") as f:
+            f.write(data)
+        os.chmod(tmp, 0o666 & ~umask)   # mkstemp makes 0600; exported files are for sharing
+    io._atomic_write(path, w)
+
+
+# ---------------------------------------------------------------------------------------
+# The whole run
+# ---------------------------------------------------------------------------------------
+def frame_file(fmt: str, step: int) -> str:
+    return f"tissue_{step:06d}.{fmt}"
+
+
+def export_run(run_dir: str | Path, fmt: str = "vtp", step: int | None = None, out: str | Path | None = None,
+               binary: bool = True) -> list[Path]:
+    """Export the saved steps of a run folder (or ``step`` only) into ``out``.
+
+    Parameters
+    ----------
+    run_dir : path
+        A finished (or stopped) run folder.
+    fmt : {"vtp", "ply"}
+    step : int, optional
+        One saved step; default all. The ``.pvd`` index is written only for all steps.
+    out : path, optional
+        Folder to write (created); default ``<run_dir>/export``.
+    binary : bool
+        ``vtp`` only: base64 binary arrays (default) or ASCII.
+
+    Returns
+    -------
+    list of Path
+        The files written (the ``.pvd`` last).
+    """
+    if fmt not in FORMATS:
+        raise ExportError(f"unknown export format {fmt!r}; allowed: {list(FORMATS)}")
+    run = Path(run_dir)
+    frames = load_frames(run, step)
+    out = Path(out) if out is not None else run / "export"
+    if out.exists() and not out.is_dir():
+        raise ExportError(f"output {str(out)!r} exists and is not a folder")
+    written = []
+    for fr in frames:
+        path = out / frame_file(fmt, fr.step)
+        if fmt == "vtp":
+            write_vtp(path, fr.points, fr.polygons, fr.cell_data, {"fixed": fr.fixed.astype(np.uint8)},
+                      {"step": np.array([fr.step], np.int64), "time": np.array([fr.time])}, binary)
+        else:
+            write_ply(path, fr.points, fr.polygons, fr.cell_data, {"fixed": fr.fixed.astype(np.uint8)},
+                      comments=[f"plantdev-py run {run.name} step {fr.step} time {fr.time!r}",
+                                "faces sorted by number of sides; 'cell' = cell id in cells.parquet, "
+                                "'label' = cell + 1"])
+        written.append(path)
+    if fmt == "vtp" and step is None:
+        written.append(write_pvd(out / "tissue.pvd", [(fr.step, frame_file("vtp", fr.step)) for fr in frames]))
+    return written
