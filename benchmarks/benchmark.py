@@ -300,6 +300,41 @@ def git_state() -> dict:
         return {}
 
 
+def lean_scenes(rings: int = 10, calls: int = 300) -> dict:
+    """What a scene pays for the terms it uses: energy+gradient per call with every term,
+    without bending (mu_b = 0), without pressure, and a growth update with and without
+    feedback; a single-cell growth update (the cartoon panels) for scale."""
+    import dataclasses
+
+    from simulator import geometry, measure
+    from simulator.growth import GrowthLaw, grow, grow_tensor
+    from simulator.run import initial_tissue, model_from_scene
+    from simulator.scene import validate
+
+    sc = validate({"lattice": {"rings": rings}, "primordium": {"axial": list(SIZES[rings])}})
+    model = model_from_scene(sc)
+    t = initial_tissue(sc)
+    rest = t.rest_for(model.rest_frame)
+    out = {}
+    for name, energy in (("all terms", model.energy), ("mu_b = 0", dataclasses.replace(model.energy, mu_b=0.0)),
+                         ("P = 0", dataclasses.replace(model.energy, pressure=0.0)),
+                         ("barrier off", dataclasses.replace(model.energy, barrier_stiffness=0.0))):
+        out[name] = eval_cost(energy, t.vertices, t.topology, rest, calls)
+    geo = measure.cell_geometry(t.vertices, t.topology)
+    M0 = measure.current_rest_tensor(t, geo, model.rest_frame, rest)
+    for eta in (0.0, 8.0):
+        law = dataclasses.replace(model.law, eta=eta)
+        t0 = time.perf_counter()
+        for _ in range(50):
+            grow_tensor(geo.M, M0, geo.normal, geo.area, t.growth_rate, law)
+        out[f"growth update eta={eta:g}"] = (time.perf_counter() - t0) / 50
+    t0 = time.perf_counter()
+    for _ in range(200):
+        grow(np.array([[1.1, 0.9]]), np.array([[1.0, 1.0]]), np.array([1.0]), np.array([0.5]), GrowthLaw(eta=8.0))
+    out["single-cell growth update (no tissue)"] = (time.perf_counter() - t0) / 200
+    return out
+
+
 def fmt(v, spec=".3g"):
     return "n/a" if v is None else format(v, spec)
 
@@ -368,6 +403,12 @@ def report(res: dict) -> str:
                   f"{m['peak_mib']:.0f} MiB",
               "   cumulative children maxrss after each size (MiB): "
               + ", ".join(f"L={r['rings']}: {r['children_maxrss_mib']:.0f}" for r in g["rows"])]
+    if "lean" in res:
+        lines += ["", f"4. Lean scenes (L=10): a scene pays only for the terms it uses"]
+        full = res["lean"]["all terms"]
+        for k, v in res["lean"].items():
+            extra = f"  ({v / full:.2f} of all terms)" if "terms" not in k and "growth" not in k else ""
+            lines.append(f"   {k:40s} {v * 1e3:8.3f} ms{extra}")
     lines.append(f"\ntotal benchmark wall time {res['total_seconds']:.0f} s")
     return "\n".join(lines)
 
@@ -412,6 +453,7 @@ def main(argv=None) -> int:
         fits["relax_seconds_per_step (with L=5)"] = fit_exponent(allr, "relax_seconds_per_step")
     res = {"environment": env, "subplex_vs_lbfgs": s, "growth": {"rows": rows, "fits": fits},
            "memory": {"rings": rows[-1]["rings"], "peak_mib": rows[-1]["children_maxrss_mib"]}}
+    res["lean"] = lean_scenes()
     res["load_end"] = load()
     res["total_seconds"] = time.perf_counter() - t_all
     OUT.mkdir(parents=True, exist_ok=True)

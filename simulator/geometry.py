@@ -232,7 +232,7 @@ def principal_axes(M: np.ndarray, normal: np.ndarray):
     axes : ndarray (n, 2, 3)
         The corresponding unit eigenvectors (major, minor), minor = normal x major.
     """
-    w, v = np.linalg.eigh(M + np.einsum("ci,cj->cij", normal, normal) * 0.0)
+    w, v = np.linalg.eigh(M)
     # The normal direction carries eigenvalue 0; pick the two eigenvectors most in-plane.
     inplane = np.abs(np.einsum("cik,ci->ck", v, normal))
     order = np.argsort(inplane, axis=1)[:, :2]

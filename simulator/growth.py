@@ -43,11 +43,6 @@ class GrowthStep:
     kappa: np.ndarray           # (n,) noisy rates k_c
 
 
-def principal_values(trace: np.ndarray, gap: np.ndarray) -> np.ndarray:
-    """Major and minor eigenvalues of M from its trace and eigenvalue gap."""
-    return np.stack([0.5 * (trace + gap), 0.5 * (trace - gap)], axis=1)
-
-
 def stress_principal(shape_eigs, rest_shape, area, law: GrowthLaw) -> np.ndarray:
     """Principal stresses along M's major and minor axes."""
     s = rest_shape.sum(axis=1)

@@ -1,6 +1,6 @@
 """Total mechanical energy ``U = U_elastic + U_bending - P V`` with its exact gradient.
 
-:func:`assemble` builds an :class:`EnergyModel` from a scene's mechanics; a model only
+:func:`simulator.run.model_from_scene` builds an :class:`EnergyModel` from a scene; a model only
 computes the terms it needs (``mu_b = 0`` skips the fan triangulation entirely,
 ``P = 0`` the volume).
 """
@@ -135,7 +135,3 @@ class EnergyModel:
             G = gX + geometry.centroids_backward(gC, ccache, topo)
         return EnergyTerms(E_el, E_b, E_p, V, e_cell, G, E_bar)
 
-
-def assemble(mechanics) -> EnergyModel:
-    """Build the energy model from a scene's ``mechanics`` and ``formulation`` sections."""
-    return EnergyModel(**mechanics)
