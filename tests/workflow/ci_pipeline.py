@@ -32,7 +32,7 @@ RTOL_CLAIMS = 1e-6
 
 def snakemake(*args) -> float:
     t = time.perf_counter()
-    cmd = [sys.executable, "-m", "snakemake", "-j2", "--configfile", "config/ci.yaml", *args]
+    cmd = [sys.executable, "-m", "snakemake", *args, "-j2", "--configfile", "config/ci.yaml"]
     res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     if res.returncode != 0:
         print(res.stdout[-3000:], res.stderr[-6000:], sep="\n")

@@ -1,0 +1,20 @@
+# The sweep on a SLURM cluster (snakemake-executor-plugin-slurm, pinned in environment.txt):
+#
+#     snakemake --profile profiles/slurm all
+#
+# Each job is one sbatch job asking for the rule's threads (--cpus-per-task), mem_mb (--mem)
+# and runtime in minutes (-t). simulate, verify_run, summarise and every fig_* rule set their
+# own; the rest (tables, claims, verify_* summaries) get default-resources below.
+# profiles/default is applied on top of this file key by key (see there): keep the keys both
+# set equal, or run with `--workflow-profile none`.
+executor: slurm
+jobs: 100                # jobs queued or running at once (-j on the command line wins)
+default-resources:
+  mem_mb: 2000
+  runtime: 60
+  # slurm_partition: <name>    # else the cluster's default partition
+  # slurm_account: <account>   # else the plugin guesses one (or pass --slurm-no-account)
+keep-going: false
+printshellcmds: true
+rerun-incomplete: true
+latency-wait: 60         # seconds to wait for outputs to appear on a shared file system
