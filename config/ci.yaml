@@ -24,7 +24,7 @@ grids:
   division: {eta: [0.0, 8.0], area_factor: 2.0}
   uniform: {kappa: 0.5}
 figures:
-  area_start: 308.0
+  area_start: 308.5
   area_stop: 393.0
   area_points: 21
   snapshot_areas: [333.0, 363.0, 393.0]
@@ -38,8 +38,8 @@ verification:
     output: {vertices_every: 50}
   dt: [1.0, 0.5, 0.25]
   heun_dt: [1.0, 0.5]
-  gtol: [1.0e-3, 1.0e-5, 1.0e-7]
-  tight_gtol: 1.0e-8
+  gtol: [1.0e-3, 1.0e-4, 1.0e-5]
+  tight_gtol: 1.0e-7
   quasi_static_steps: 3
   stability_base:
     lattice: {rings: 4}

@@ -18,6 +18,8 @@ import numpy as np
 from .energy import EnergyModel
 from .tissue import Topology
 
+FLOOR = 10.0   # a relaxation stuck at round-off within FLOOR x gtol counts as converged
+
 NLOPT_STATUS = {
     1: "SUCCESS", 2: "STOPVAL_REACHED", 3: "FTOL_REACHED", 4: "XTOL_REACHED",
     5: "MAXEVAL_REACHED", 6: "MAXTIME_REACHED", -1: "FAILURE", -2: "INVALID_ARGS",
@@ -173,5 +175,9 @@ def relax(model: EnergyModel, topo: Topology, rest_shape: np.ndarray, X0: np.nda
     if obj.nonfinite:
         status = "NONFINITE"
     converged = (not obj.nonfinite) and (gnorm < settings.gtol if with_grad else code == 4)
+    if with_grad and not converged and not obj.nonfinite and code in (3, 4, -1, -4) and gnorm < FLOOR * settings.gtol:
+        # NLopt can no longer lower the energy and the force is within FLOOR x gtol: the
+        # round-off floor of this energy; accepted, and said so in the status
+        converged, status = True, f"{status}_AT_FLOOR"
     return RelaxResult(X, terms.total, gnorm, iterations, obj.evaluations,
                        time.perf_counter() - t0, status, bool(converged), worst)

@@ -290,6 +290,10 @@ def simulate(scene: Scene, out: str | Path, resume: bool = False, progress: bool
                 io.write_json(status_file, status)
                 raise
             # the physics stopped the run: publish what was computed, say why
+            if not any((out / "parts").glob("tissue-*.parquet")):
+                status.update(status="failed", message=str(e))
+                io.write_json(status_file, status)
+                raise   # nothing was computed: there is nothing to publish
             io.PartWriter(out, meta).consolidate(out)
             status.update(status="stopped", message=str(e))
             io.write_json(status_file, status)

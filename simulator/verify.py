@@ -34,7 +34,8 @@ def work_precision(folders: dict[str, Path]) -> pd.DataFrame:
     """Error of h, A_p (at the area target) and r_g against wall time, per knob.
 
     References: for the time step, Richardson extrapolation of the two finest Euler runs
-    (first order: ``2 Q(dt/2) - Q(dt)``); for the tolerance, the tightest tolerance.
+    (first order: ``2 Q(dt/2) - Q(dt)``); for the tolerance, the Euler dt = 1 run relaxed at
+    the tight tolerance.
     """
     rows = [dict(case=k, **_quantities(Path(v))) for k, v in folders.items()]
     d = pd.DataFrame(rows)
@@ -43,8 +44,10 @@ def work_precision(folders: dict[str, Path]) -> pd.DataFrame:
     qs = ["height", "area_primordium", "r_g"]
     eu = d[d["knob"] == "dt_euler"].sort_values("dt")
     ref_dt = {q: 2 * eu[q].iloc[0] - eu[q].iloc[1] for q in qs}
+    # tolerance reference: the Euler dt = 1 run, relaxed at the tight tolerance
+    tight = eu[np.isclose(eu["dt"], 1.0)]
     tol = d[d["knob"] == "gtol"].sort_values("gtol")
-    ref_tol = {q: tol[q].iloc[0] for q in qs}
+    ref_tol = {q: (tight[q].iloc[0] if len(tight) else tol[q].iloc[0]) for q in qs}
     for q in qs:
         ref = np.where(d["knob"] == "gtol", ref_tol[q], ref_dt[q])
         d[f"{q}_ref"] = ref
