@@ -138,6 +138,7 @@ def quasi_static(run_folder: Path, n_steps: int, gtol: float) -> pd.DataFrame:
         tissue = Tissue(X, topo, fixed, region.astype(np.int8), T, n, cells["kappa"].to_numpy(),
                         cells["area"].to_numpy(), _top_cell(r, int(step), X, topo, region))
         rest = tissue.rest_for(model.rest_frame)
+        h_rec = float(r.summary.set_index("step").loc[step, "height"])
         e0 = model.energy.evaluate(X, topo, rest, grad=True)
         g0 = float(np.abs(e0.grad[~fixed]).max())
         res = relax(model.energy, topo, rest, X, fixed, RelaxSettings(**{**scene["relax"], "gtol": gtol,

@@ -3,8 +3,7 @@ import sys
 
 from simulator.plots import make_figure
 
-with open(snakemake.log[0], "w") as log:
-    sys.stderr = log
-    inputs = {k: list(v) for k, v in snakemake.input.items()}
-    make_figure(snakemake.params.label, inputs, snakemake.params.settings,
-                snakemake.output.pdf, snakemake.output.png, snakemake.output.data)
+log = sys.stderr = open(snakemake.log[0], "w")   # kept open: a traceback lands in the log
+inputs = {k: list(v) for k, v in snakemake.input.items()}
+make_figure(snakemake.params.label, inputs, snakemake.params.settings,
+            snakemake.output.pdf, snakemake.output.png, snakemake.output.data)

@@ -5,10 +5,9 @@ from pathlib import Path
 from simulator import io
 from simulator.tables import run_statistics, to_markdown
 
-with open(snakemake.log[0], "w") as log:
-    sys.stderr = log
-    t = run_statistics([Path(f).parent for f in snakemake.input], Path(snakemake.params.benchmarks))
-    io.write_csv(snakemake.output.csv, t)
-    total = t["wall_seconds"].sum()
-    head = f"Total simulation wall time {total:.0f} s over {len(t)} runs; slowest first.\n\n"
-    io.write_text(snakemake.output.md, to_markdown(t, "Run statistics").replace("\n\n", "\n\n" + head, 1))
+log = sys.stderr = open(snakemake.log[0], "w")   # kept open: a traceback lands in the log
+t = run_statistics([Path(f).parent for f in snakemake.input], Path(snakemake.params.benchmarks))
+io.write_csv(snakemake.output.csv, t)
+total = t["wall_seconds"].sum()
+head = f"Total simulation wall time {total:.0f} s over {len(t)} runs; slowest first.\n\n"
+io.write_text(snakemake.output.md, to_markdown(t, "Run statistics").replace("\n\n", "\n\n" + head, 1))

@@ -4,9 +4,8 @@ import sys
 from simulator import io
 from simulator.tables import table_s1, to_markdown
 
-with open(snakemake.log[0], "w") as log:
-    sys.stderr = log
-    t = table_s1(snakemake.params.base, snakemake.params.defaults, snakemake.params.grids,
-                 snakemake.params.seed, snakemake.params.replicates)
-    io.write_csv(snakemake.output.csv, t)
-    io.write_text(snakemake.output.md, to_markdown(t, "Table S1: simulation parameters used"))
+log = sys.stderr = open(snakemake.log[0], "w")   # kept open: a traceback lands in the log
+t = table_s1(snakemake.params.base, snakemake.params.defaults, snakemake.params.grids,
+             snakemake.params.seed, snakemake.params.replicates)
+io.write_csv(snakemake.output.csv, t)
+io.write_text(snakemake.output.md, to_markdown(t, "Table S1: simulation parameters used"))

@@ -5,9 +5,8 @@ from simulator import io
 from simulator.plots import load_runs
 from simulator.tables import render_table, table_s2, to_markdown
 
-with open(snakemake.log[0], "w") as log:
-    sys.stderr = log
-    t = table_s2(load_runs(list(snakemake.input)))
-    io.write_csv(snakemake.output.csv, t)
-    io.write_text(snakemake.output.md, to_markdown(t, "Table S2: input and fitted growth rates"))
-    render_table(t, snakemake.output.png, "Table S2")
+log = sys.stderr = open(snakemake.log[0], "w")   # kept open: a traceback lands in the log
+t = table_s2(load_runs(list(snakemake.input)))
+io.write_csv(snakemake.output.csv, t)
+io.write_text(snakemake.output.md, to_markdown(t, "Table S2: input and fitted growth rates"))
+render_table(t, snakemake.output.png, "Table S2")

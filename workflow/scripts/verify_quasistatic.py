@@ -4,7 +4,6 @@ from pathlib import Path
 
 from simulator import io, verify
 
-with open(snakemake.log[0], "w") as log:
-    sys.stderr = log
-    d = verify.quasi_static(Path(snakemake.input.tissue).parent, snakemake.params.steps, snakemake.params.gtol)
-    io.write_csv(snakemake.output.csv, d)
+log = sys.stderr = open(snakemake.log[0], "w")   # kept open: a traceback lands in the log
+d = verify.quasi_static(Path(snakemake.input.tissue).parent, snakemake.params.steps, snakemake.params.gtol)
+io.write_csv(snakemake.output.csv, d)

@@ -6,11 +6,10 @@ from simulator import io, verify
 from simulator.plots import apply_style
 from simulator.plots.supplement import stability_figure
 
-with open(snakemake.log[0], "w") as log:
-    sys.stderr = log
-    d = verify.stability({c: Path(f).parent for c, f in zip(snakemake.params.cases, snakemake.input)})
-    io.write_csv(snakemake.output.csv, d)
-    apply_style()
-    fig = stability_figure(d)
-    fig.savefig(snakemake.output.pdf, metadata={"CreationDate": None, "ModDate": None, "Producer": None})
-    fig.savefig(snakemake.output.png, metadata={"Software": None})
+log = sys.stderr = open(snakemake.log[0], "w")   # kept open: a traceback lands in the log
+d = verify.stability({c: Path(f).parent for c, f in zip(snakemake.params.cases, snakemake.input)})
+io.write_csv(snakemake.output.csv, d)
+apply_style()
+fig = stability_figure(d)
+fig.savefig(snakemake.output.pdf, metadata={"CreationDate": None, "ModDate": None, "Producer": None})
+fig.savefig(snakemake.output.png, metadata={"Software": None})

@@ -6,14 +6,13 @@ from simulator import io, verify
 from simulator.plots import apply_style
 from simulator.plots.supplement import work_precision_figure
 
-with open(snakemake.log[0], "w") as log:
-    sys.stderr = log
-    folders = {c: Path(f).parent for c, f in zip(snakemake.params.cases, snakemake.input.runs)}
-    d = verify.work_precision(folders)
-    for knob in ("dt_euler", "dt_heun"):
-        d.loc[d["knob"] == knob, "observed_order_h"] = verify.observed_order(d, knob)
-    io.write_csv(snakemake.output.csv, d)
-    apply_style()
-    fig = work_precision_figure(d)
-    fig.savefig(snakemake.output.pdf, metadata={"CreationDate": None, "ModDate": None, "Producer": None})
-    fig.savefig(snakemake.output.png, metadata={"Software": None})
+log = sys.stderr = open(snakemake.log[0], "w")   # kept open: a traceback lands in the log
+folders = {c: Path(f).parent for c, f in zip(snakemake.params.cases, snakemake.input.runs)}
+d = verify.work_precision(folders)
+for knob in ("dt_euler", "dt_heun"):
+    d.loc[d["knob"] == knob, "observed_order_h"] = verify.observed_order(d, knob)
+io.write_csv(snakemake.output.csv, d)
+apply_style()
+fig = work_precision_figure(d)
+fig.savefig(snakemake.output.pdf, metadata={"CreationDate": None, "ModDate": None, "Producer": None})
+fig.savefig(snakemake.output.png, metadata={"Software": None})
