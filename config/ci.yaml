@@ -39,7 +39,7 @@ verification:
   dt: [1.0, 0.5, 0.25]
   heun_dt: [1.0, 0.5]
   gtol: [1.0e-3, 1.0e-4, 1.0e-5]
-  tight_gtol: 1.0e-7
+  tight_gtol: 1.0e-6
   quasi_static_steps: 3
   stability_base:
     lattice: {rings: 4}

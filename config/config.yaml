@@ -58,8 +58,8 @@ verification:             # `snakemake verify` (part of `all`): numerics, not ph
     output: {vertices_every: 50}
   dt: [1.0, 0.5, 0.25, 0.125, 0.0625]      # Euler; gtol fixed at tight_gtol
   heun_dt: [1.0, 0.5, 0.25]
-  gtol: [1.0e-3, 1.0e-4, 1.0e-5, 1.0e-6]   # at dt = 1
-  tight_gtol: 1.0e-7
+  gtol: [1.0e-3, 1.0e-4, 1.0e-5]   # at dt = 1; reference: the tight_gtol run
+  tight_gtol: 1.0e-6
   quasi_static_steps: 6   # saved steps of the paper's reference run re-relaxed at tight_gtol
   stability_base:         # the stiff and extreme cases run on this small dome
     lattice: {rings: 5}

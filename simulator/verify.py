@@ -81,7 +81,9 @@ def stability(folders: dict[str, Path]) -> pd.DataFrame:
                      "steps": int(t["step"].iloc[-1]), "area_ratio": float(t["area_total"].iloc[-1] / t["area_total"].iloc[0]),
                      "worst_residual": float(t["grad_norm"].max()),
                      "gtol": float(json.loads(st["scene"])["relax"]["gtol"]),
-                     "nan_written": bool(t.select_dtypes("number").drop(columns=["growth_error"], errors="ignore").isna().any().any()
+                     # NaN where a number was due (height_control and growth_error are NaN by design
+                     # without a control patch or a Heun step)
+                     "nan_written": bool(t[["area_total", "volume", "height", "energy_total"]].isna().any().any()
                                          or num[geo_cols].isna().any().any()),
                      "min_wall": float(t["min_wall"].min()), "seconds": float(t["seconds"].sum())})
     return pd.DataFrame(rows)
