@@ -83,7 +83,7 @@ def main() -> int:
     first = {d.name: pd.read_parquet(d / "tissue.parquet") for d in RUNS.iterdir()}
     cells_first = {d.name: pd.read_parquet(d / "cells.parquet") for d in RUNS.iterdir()}
     shutil.rmtree(RUNS)
-    snakemake("all")
+    snakemake("all", "--forcerun", "simulate")   # the figures exist, so force the runs
     identical = all(pd.read_parquet(RUNS / k / "tissue.parquet").drop(columns=["seconds"]).equals(v.drop(columns=["seconds"]))
                     and pd.read_parquet(RUNS / k / "cells.parquet").equals(cells_first[k]) for k, v in first.items())
     checks.append(("a second run with the same seeds gives identical tables", identical, f"{len(first)} runs"))
