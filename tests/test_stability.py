@@ -2,10 +2,12 @@
 finishes with converged relaxations, or stops with a message naming the step and the cause;
 no NaN is ever written, and nothing hangs (relaxations have evaluation and time caps)."""
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+import yaml
 
 from simulator.run import SimulationError, simulate
 from simulator.scene import validate
@@ -14,21 +16,9 @@ BASE = {"lattice": {"rings": 3}, "primordium": {"axial": [0, 1]},
         "growth": {"kappa_f": 0.5, "kappa_s": 0.1, "eta": 8.0},
         "stop": {"area_total": None, "area_ratio": 1.1, "max_steps": 60},
         "relax": {"max_seconds": 10.0, "max_evaluations": 5000}}
-CASES = {
-    "mu_0.01": {"mechanics": {"mu": 0.01}},
-    "mu_100": {"mechanics": {"mu": 100.0}},
-    "pressure_x0.1": {"mechanics": {"pressure": 0.00125875}},
-    "pressure_x10": {"mechanics": {"pressure": 0.125875}},
-    "bending_0": {"mechanics": {"mu_b": 0.0}},
-    "bending_10": {"mechanics": {"mu_b": 10.0}},
-    "eta_64": {"growth": {"eta": 64.0}},
-    "rg_past_10": {"growth": {"kappa_f": 2.0}},
-    "dt_4": {"growth": {"dt": 4.0}},
-    "vertex_noise": {"lattice": {"jitter": 0.1}},
-    "shrunk_wall": {"lattice": {"pinch_wall": 0.01}},
-    "nearly_flat": {"lattice": {"radius": 200.0}},
-    "no_barrier": {"mechanics": {"barrier_stiffness": 0.0}},
-}
+# the cases of the pipeline's verification grid (config/config.yaml), on a smaller dome
+CASES = yaml.safe_load((Path(__file__).resolve().parents[1] / "config/config.yaml").read_text())[
+    "verification"]["stability"]
 
 
 def _merge(a, b):
