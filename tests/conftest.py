@@ -95,18 +95,25 @@ def cube_sphere(n: int, R: float = 1.0, equiangular: bool = True):
     return X, Topology.from_polygons(cells, len(X))
 
 
-def uv_sphere(n_theta: int, n_phi: int, R: float = 1.0):
-    """Closed UV sphere: quads between latitude rings, triangle fans at the two poles."""
-    verts = [np.array([0.0, 0.0, R])]
-    theta = np.linspace(0.0, np.pi, n_theta + 1)[1:-1]
+def _latitude_rings(verts: list, R: float, theta, n_phi: int, z0: float) -> list[list[int]]:
+    """Append rings of n_phi points at polar angles ``theta`` (sphere of radius R, lowered
+    by z0) to ``verts``; return the vertex ids of each ring."""
     phi = 2 * np.pi * np.arange(n_phi) / n_phi
     ring = []
     for t in theta:
         ids = []
         for p in phi:
             ids.append(len(verts))
-            verts.append(R * np.array([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)]))
+            verts.append(np.array([R * np.sin(t) * np.cos(p), R * np.sin(t) * np.sin(p), R * np.cos(t) - z0]))
         ring.append(ids)
+    return ring
+
+
+def uv_sphere(n_theta: int, n_phi: int, R: float = 1.0):
+    """Closed UV sphere: quads between latitude rings, triangle fans at the two poles."""
+    verts = [np.array([0.0, 0.0, R])]
+    theta = np.linspace(0.0, np.pi, n_theta + 1)[1:-1]
+    ring = _latitude_rings(verts, R, theta, n_phi, 0.0)
     south = len(verts)
     verts.append(np.array([0.0, 0.0, -R]))
     cells = []
@@ -133,14 +140,7 @@ def spherical_cap(R: float, theta_max: float, n_rings: int, n_phi: int):
     z0 = R * np.cos(theta_max)
     verts = [np.array([0.0, 0.0, R - z0])]
     theta = theta_max * np.arange(1, n_rings + 1) / n_rings
-    phi = 2 * np.pi * np.arange(n_phi) / n_phi
-    ring = []
-    for t in theta:
-        ids = []
-        for p in phi:
-            ids.append(len(verts))
-            verts.append(np.array([R * np.sin(t) * np.cos(p), R * np.sin(t) * np.sin(p), R * np.cos(t) - z0]))
-        ring.append(ids)
+    ring = _latitude_rings(verts, R, theta, n_phi, z0)
     cells = []
     for j in range(n_phi):
         cells.append([0, ring[0][j], ring[0][(j + 1) % n_phi]])

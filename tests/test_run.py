@@ -54,7 +54,8 @@ def test_complete_folder_is_refused(tmp_path):
 
 
 def test_resume_after_sigkill_gives_identical_numbers(tmp_path):
-    scene = {**SMALL, "stop": {"area_total": None, "max_steps": 40}}
+    # long enough that the kill, right after the first checkpoint, always lands mid-run
+    scene = {**SMALL, "stop": {"area_total": None, "max_steps": 150}}
     ref = simulate(validate(scene), tmp_path / "ref", checkpoint_every=4)
     out = tmp_path / "killed"
     code = (f"from simulator.run import simulate; from simulator.scene import validate; "
@@ -63,8 +64,7 @@ def test_resume_after_sigkill_gives_identical_numbers(tmp_path):
     ckpt = out / "parts" / "checkpoint.npz"
     deadline = time.time() + 120
     while time.time() < deadline and not ckpt.exists():
-        time.sleep(0.05)
-    time.sleep(0.3)
+        time.sleep(0.01)
     os.kill(p.pid, signal.SIGKILL)
     p.wait()
     assert ckpt.exists(), "the run never wrote a checkpoint"

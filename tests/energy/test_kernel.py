@@ -116,19 +116,7 @@ def test_numba_matches_numpy_divided(opt):
 ], ids=_option_id)
 def test_numba_gradient_finite_differences(opt):
     X, topo, rest = perturbed_dome(4)
-    m = model(opt, "numba")
-    G = m.evaluate(X, topo, rest, grad=True).grad
-    h = 1e-6
-    fd = np.empty_like(X)
-    for i in range(X.shape[0]):
-        for k in range(3):
-            Xp = X.copy()
-            Xm = X.copy()
-            Xp[i, k] += h
-            Xm[i, k] -= h
-            fd[i, k] = (m.evaluate(Xp, topo, rest, grad=False).total
-                        - m.evaluate(Xm, topo, rest, grad=False).total) / (2 * h)
-    assert np.max(np.abs(G - fd)) <= 1e-7
+    fd_check(model(opt, "numba"), X, topo, rest, relative=False)
 
 
 def test_backend_default_and_validation():
@@ -257,7 +245,9 @@ def test_numba_matches_numpy_inverted(frame):
             assert np.array_equal(a.grad, c.grad)
 
 
-def fd_check(m, X, topo, rest, tol=1e-7):
+def fd_check(m, X, topo, rest, tol=1e-7, relative=True):
+    """Central differences (h = 1e-6) of the total against the gradient: max error <= tol,
+    times max(1, max|G|) when ``relative``."""
     G = m.evaluate(X, topo, rest, grad=True).grad
     h = 1e-6
     fd = np.empty_like(X)
@@ -269,7 +259,7 @@ def fd_check(m, X, topo, rest, tol=1e-7):
             Xm[i, k] -= h
             fd[i, k] = (m.evaluate(Xp, topo, rest, grad=False).total
                         - m.evaluate(Xm, topo, rest, grad=False).total) / (2 * h)
-    assert np.max(np.abs(G - fd)) <= tol * max(1.0, np.max(np.abs(G)))
+    assert np.max(np.abs(G - fd)) <= tol * (max(1.0, np.max(np.abs(G))) if relative else 1.0)
 
 
 @pytest.mark.parametrize("opt", [
