@@ -1,10 +1,10 @@
 """Quasi-static relaxation: minimise the tissue energy over the free vertex coordinates.
 
-The default is NLopt's LD_LBFGS with exact gradients and a force-based stopping rule: the
-relaxation has converged when the largest force component ``max |dU/dx|`` falls below
-``gtol``. NLopt's own status near the round-off floor (ROUNDOFF_LIMITED, FAILURE) is
-expected; we then restart L-BFGS from the best point a few times before declaring the
-relaxation unconverged. LN_SBPLX (the authors' derivative-free choice) is selectable for
+The default is our L-BFGS (:mod:`simulator.lbfgs`) with exact gradients and a force-based
+stopping rule: the relaxation has converged when the largest force component ``max |dU/dx|``
+falls below ``gtol``. NLopt's LD_LBFGS is selectable ("nlopt-lbfgs"); its status near the
+round-off floor (ROUNDOFF_LIMITED, FAILURE) is expected, and we then restart it from the best
+point a few times before declaring the relaxation unconverged. LN_SBPLX (the authors' derivative-free choice) is selectable for
 side-by-side checks. Every relaxation has an evaluation cap and a wall-time cap.
 """
 from __future__ import annotations
@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import nlopt
 import numpy as np
 
+from . import lbfgs
 from .energy import EnergyModel
 from .tissue import Topology
 
@@ -33,7 +34,9 @@ class RelaxSettings:
 
     Attributes
     ----------
-    method : {"lbfgs", "tnewton", "sbplx"}
+    method : {"lbfgs", "nlopt-lbfgs", "tnewton", "sbplx"}
+        "lbfgs" is :mod:`simulator.lbfgs`; the others are NLopt's LD_LBFGS,
+        LD_TNEWTON_PRECOND_RESTART and LN_SBPLX (the authors' choice).
     gtol : float
         Converged when max |dU/dx| over the free coordinates is below this.
     max_evaluations : int
@@ -67,6 +70,7 @@ class RelaxResult:
     status: str
     converged: bool
     worst_vertex: int = -1
+    memory: "lbfgs.Memory | None" = None   # our L-BFGS's curvature pairs, to seed the next relaxation
 
 
 class _Objective:
@@ -111,8 +115,27 @@ class _Objective:
         return f
 
 
+def _relax_lbfgs(model, topo, rest_shape, X0, free, settings, memory):
+    X = X0.copy()
+    t0 = time.perf_counter()
+
+    def fun(x):
+        X[free] = x.reshape(-1, 3)
+        terms = model.evaluate(X, topo, rest_shape, grad=True)
+        return terms.total, terms.grad[free].ravel()
+
+    n = 3 * int(free.sum())
+    if memory is None or memory.n != n or memory.size != settings.vector_storage:
+        memory = lbfgs.Memory(settings.vector_storage, n)
+    r = lbfgs.minimize(fun, X0[free].ravel(), settings.gtol, settings.max_evaluations,
+                       settings.max_seconds, memory)
+    X[free] = r.x.reshape(-1, 3)
+    return X, r, time.perf_counter() - t0, memory
+
+
 def relax(model: EnergyModel, topo: Topology, rest_shape: np.ndarray, X0: np.ndarray,
-          fixed: np.ndarray, settings: RelaxSettings = RelaxSettings()) -> RelaxResult:
+          fixed: np.ndarray, settings: RelaxSettings = RelaxSettings(),
+          memory: "lbfgs.Memory | None" = None) -> RelaxResult:
     """Minimise the energy from ``X0`` with the ``fixed`` vertices held in place.
 
     Returns
@@ -125,13 +148,17 @@ def relax(model: EnergyModel, topo: Topology, rest_shape: np.ndarray, X0: np.nda
     """
     free = ~np.asarray(fixed, dtype=bool)
     n = 3 * int(free.sum())
+    if settings.method == "lbfgs":
+        X, r, seconds, memory = _relax_lbfgs(model, topo, rest_shape, X0, free, settings, memory)
+        return _finish(model, topo, rest_shape, X, free, settings, r.status, r.iterations, r.evaluations,
+                       seconds, r.status == "NONFINITE", memory)
     t0 = time.perf_counter()
     with_grad = settings.method != "sbplx"
     obj = _Objective(model, topo, rest_shape, X0, free, settings.gtol, with_grad)
     x = X0[free].ravel().copy()
     status = "NOT_RUN"
     iterations = 0
-    algorithm = {"lbfgs": nlopt.LD_LBFGS, "tnewton": nlopt.LD_TNEWTON_PRECOND_RESTART,
+    algorithm = {"nlopt-lbfgs": nlopt.LD_LBFGS, "tnewton": nlopt.LD_TNEWTON_PRECOND_RESTART,
                  "sbplx": nlopt.LN_SBPLX}[settings.method]
     for attempt in range(1 + (settings.restarts if with_grad else 0)):
         remaining_evals = settings.max_evaluations - obj.evaluations
@@ -168,16 +195,30 @@ def relax(model: EnergyModel, topo: Topology, rest_shape: np.ndarray, X0: np.nda
             break
     X = X0.copy()
     X[free] = x.reshape(-1, 3)
+    if not with_grad:
+        # SubPlex has no force criterion: its convergence is NLopt's XTOL_REACHED
+        res = _finish(model, topo, rest_shape, X, free, settings, status, iterations, obj.evaluations,
+                      time.perf_counter() - t0, obj.nonfinite, None, floor=False)
+        return RelaxResult(**{**res.__dict__, "converged": (not obj.nonfinite) and code == 4})
+    return _finish(model, topo, rest_shape, X, free, settings, status, iterations, obj.evaluations,
+                   time.perf_counter() - t0, obj.nonfinite, None)
+
+
+def _finish(model, topo, rest_shape, X, free, settings, status, iterations, evaluations, seconds,
+            nonfinite, memory, floor=True) -> RelaxResult:
+    """Measure the force at the final point and decide convergence."""
+    n = 3 * int(free.sum())
     terms = model.evaluate(X, topo, rest_shape, grad=True)
     force = np.where(free[:, None], np.abs(terms.grad), 0.0).max(axis=1)
     gnorm = float(force.max()) if n else 0.0
     worst = int(np.argmax(force)) if n else -1
-    if obj.nonfinite:
+    if nonfinite:
         status = "NONFINITE"
-    converged = (not obj.nonfinite) and (gnorm < settings.gtol if with_grad else code == 4)
-    if with_grad and not converged and not obj.nonfinite and code in (3, 4, -1, -4) and gnorm < FLOOR * settings.gtol:
-        # NLopt can no longer lower the energy and the force is within FLOOR x gtol: the
-        # round-off floor of this energy; accepted, and said so in the status
+    converged = (not nonfinite) and gnorm < settings.gtol
+    if floor and not converged and not nonfinite and gnorm < FLOOR * settings.gtol and status in (
+            "FTOL_REACHED", "XTOL_REACHED", "FAILURE", "ROUNDOFF_LIMITED"):
+        # the minimiser can no longer lower the energy and the force is within FLOOR x gtol:
+        # the round-off floor of this energy; accepted, and said so in the status
         converged, status = True, f"{status}_AT_FLOOR"
-    return RelaxResult(X, terms.total, gnorm, iterations, obj.evaluations,
-                       time.perf_counter() - t0, status, bool(converged), worst)
+    return RelaxResult(X, terms.total, gnorm, iterations, evaluations, seconds, status, bool(converged),
+                       worst, memory)

@@ -80,7 +80,7 @@ SCHEMA = _obj({
         "area_factor": {"type": "number", "exclusiveMinimum": 1, "maximum": 100},
     }),
     "relax": _obj({
-        "method": {"enum": ["lbfgs", "tnewton", "sbplx"]},
+        "method": {"enum": ["lbfgs", "nlopt-lbfgs", "tnewton", "sbplx"]},
         "gtol": {"type": "number", "exclusiveMinimum": 0, "maximum": 1},
         "max_evaluations": {"type": "integer", "minimum": 1, "maximum": 10**9},
         "max_seconds": {"type": "number", "exclusiveMinimum": 0, "maximum": 1e6},

@@ -79,6 +79,9 @@ class EnergyModel:
     def __post_init__(self):
         if self.backend not in ("numba", "numpy"):
             raise ValueError(f"backend must be 'numba' or 'numpy', got {self.backend!r}")
+        scalar = all(np.ndim(p) == 0 for p in (self.mu, self.lam, self.mu_b, self.pressure, self.H0,
+                                                self.gap_smoothing, self.barrier_min, self.barrier_stiffness))
+        object.__setattr__(self, "_compiled", self.backend == "numba" and scalar)
 
     def evaluate(self, X: np.ndarray, topo: Topology, rest_shape, grad: bool = True) -> EnergyTerms:
         """Energy terms at vertex positions ``X`` (n_vertices, 3) and, if asked, dU/dX.
@@ -86,9 +89,7 @@ class EnergyModel:
         ``rest_shape`` is either the coaxial eigenvalues (n_cells, 2) or a
         :class:`RestShape` attached to the material.
         """
-        if self.backend == "numba" and all(
-                np.ndim(p) == 0 for p in (self.mu, self.lam, self.mu_b, self.pressure, self.H0, self.gap_smoothing,
-                                          self.barrier_min, self.barrier_stiffness)):
+        if self._compiled:
             from . import kernel
 
             return EnergyTerms(*kernel.evaluate(self, X, topo, rest_shape, grad))

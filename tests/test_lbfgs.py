@@ -1,0 +1,86 @@
+"""Our L-BFGS (simulator.lbfgs) and the relaxation built on it."""
+import numpy as np
+import pytest
+
+from simulator import lbfgs
+from simulator.relax import RelaxSettings, relax
+
+from conftest import make_model
+
+
+def _quadratic(n=50, seed=3, cond=1e4):
+    rng = np.random.default_rng(seed)
+    Q, _ = np.linalg.qr(rng.normal(size=(n, n)))
+    A = Q @ np.diag(np.geomspace(1.0, cond, n)) @ Q.T
+    b = rng.normal(size=n)
+    return A, b
+
+
+def test_quadratic_reaches_the_force_tolerance_at_the_exact_minimiser():
+    A, b = _quadratic()
+    fun = lambda x: (0.5 * x @ A @ x - b @ x, A @ x - b)
+    r = lbfgs.minimize(fun, np.zeros(len(b)), 1e-9, 10_000, 60.0, lbfgs.Memory(10, len(b)))
+    assert r.status == "SUCCESS" and r.gmax < 1e-9
+    assert np.allclose(r.x, np.linalg.solve(A, b), atol=1e-7)
+
+
+def test_rosenbrock_minimum():
+    def fun(x):
+        f = np.sum(100 * (x[1:] - x[:-1] ** 2) ** 2 + (1 - x[:-1]) ** 2)
+        g = np.zeros_like(x)
+        g[:-1] = -400 * x[:-1] * (x[1:] - x[:-1] ** 2) - 2 * (1 - x[:-1])
+        g[1:] += 200 * (x[1:] - x[:-1] ** 2)
+        return f, g
+
+    r = lbfgs.minimize(fun, np.full(10, -1.2), 1e-8, 10_000, 60.0, lbfgs.Memory(10, 10))
+    assert r.status == "SUCCESS"
+    assert np.allclose(r.x, 1.0, atol=1e-6)
+
+
+def test_inadmissible_region_is_stepped_back_from():
+    """f = inf beyond x = 0.5 (a barrier crossed); the minimum of the admissible part is at 0.4."""
+    def fun(x):
+        if np.any(x > 0.5):
+            return np.inf, np.zeros_like(x)
+        return float(np.sum((x - 0.4) ** 2) * 1e3), 2e3 * (x - 0.4)
+
+    r = lbfgs.minimize(fun, np.full(4, -3.0), 1e-8, 10_000, 60.0, lbfgs.Memory(5, 4))
+    assert r.status == "SUCCESS" and np.all(r.x <= 0.5)
+    assert np.allclose(r.x, 0.4, atol=1e-10)
+
+
+def test_nan_stops_with_nonfinite_and_keeps_the_last_finite_point():
+    def fun(x):
+        if x[0] > 1.0:
+            return np.nan, np.full_like(x, np.nan)
+        return float((x[0] - 2.0) ** 2 + x[1] ** 2), np.array([2 * (x[0] - 2.0), 2 * x[1]])
+
+    r = lbfgs.minimize(fun, np.zeros(2), 1e-8, 1000, 60.0, lbfgs.Memory(5, 2))
+    assert r.status == "NONFINITE"
+    assert np.all(np.isfinite(r.x)) and r.x[0] <= 1.0
+
+
+def test_evaluation_cap_is_respected():
+    A, b = _quadratic(cond=1e8)
+    fun = lambda x: (0.5 * x @ A @ x - b @ x, A @ x - b)
+    r = lbfgs.minimize(fun, np.zeros(len(b)), 1e-14, 25, 60.0, lbfgs.Memory(10, len(b)))
+    assert r.status == "MAXEVAL_REACHED" and r.evaluations <= 25 + lbfgs.MAX_BACKTRACKS
+
+
+def test_memory_state_round_trips_exactly():
+    A, b = _quadratic(n=8)
+    mem = lbfgs.Memory(3, 8)
+    fun = lambda x: (0.5 * x @ A @ x - b @ x, A @ x - b)
+    lbfgs.minimize(fun, np.zeros(8), 1e-3, 7, 60.0, mem)
+    g = np.arange(8.0)
+    back = lbfgs.Memory.from_state(3, mem.state())
+    assert np.array_equal(back.direction(g), mem.direction(g))
+
+
+@pytest.mark.parametrize("method", ["lbfgs", "nlopt-lbfgs"])
+def test_dome_relaxation_converges_to_the_same_minimum(method, dome4, relaxed_dome4):
+    rest = dome4.rest_shape
+    res = relax(make_model(), dome4.topology, rest, dome4.vertices, dome4.fixed,
+                RelaxSettings(method=method, gtol=1e-7))
+    assert res.converged and res.grad_norm < 1e-7
+    assert np.abs(res.vertices - relaxed_dome4).max() < 1e-5
