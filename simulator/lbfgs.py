@@ -2,11 +2,12 @@
 
 Why not NLopt's LD_LBFGS (still selectable): at the paper's tissue size NLopt's own
 bookkeeping costs more per evaluation than our energy kernel, it cannot stop on the force
-criterion without an exception from inside the callback, and it forgets its curvature
-pairs between calls. Here the two-loop recursion is compiled (numba), the line search is
-Armijo backtracking from the unit quasi-Newton step (which L-BFGS almost always accepts),
-and the curvature pairs of one relaxation can seed the next one (:class:`Memory`): the
-tissue's Hessian changes little between growth steps.
+criterion without an exception from inside the callback. Here the two-loop recursion is
+compiled (numba) and the line search is backtracking from the unit quasi-Newton step (which
+L-BFGS almost always accepts). Tried and not kept, both measured on the default scene at
+L = 10: seeding each relaxation with the previous step's curvature pairs (no evaluations
+saved) and a graph-Laplacian initial Hessian (5 % fewer evaluations); the ``precondition``
+hook of :func:`minimize` remains for such experiments.
 """
 from __future__ import annotations
 
@@ -92,20 +93,6 @@ class Memory:
 
     def clear(self) -> None:
         self.count = self.head = 0
-
-    def state(self) -> dict:
-        """Arrays that restore this memory exactly (for checkpoints)."""
-        o = self.order()
-        return {"S": self.S[o].copy(), "Y": self.Y[o].copy(), "rho": self.rho[o].copy()}
-
-    @classmethod
-    def from_state(cls, size: int, st: dict) -> "Memory":
-        S = np.asarray(st["S"], float)
-        mem = cls(size, S.shape[1])
-        k = min(len(S), size)
-        mem.S[:k], mem.Y[:k], mem.rho[:k] = S[len(S) - k:], st["Y"][len(S) - k:], st["rho"][len(S) - k:]
-        mem.count, mem.head = k, k % size
-        return mem
 
 
 @dataclass(frozen=True)

@@ -70,7 +70,6 @@ class RelaxResult:
     status: str
     converged: bool
     worst_vertex: int = -1
-    memory: "lbfgs.Memory | None" = None   # our L-BFGS's curvature pairs, to seed the next relaxation
 
 
 class _Objective:
@@ -115,7 +114,7 @@ class _Objective:
         return f
 
 
-def _relax_lbfgs(model, topo, rest_shape, X0, free, settings, memory):
+def _relax_lbfgs(model, topo, rest_shape, X0, free, settings):
     X = X0.copy()
     t0 = time.perf_counter()
 
@@ -124,18 +123,15 @@ def _relax_lbfgs(model, topo, rest_shape, X0, free, settings, memory):
         terms = model.evaluate(X, topo, rest_shape, grad=True)
         return terms.total, terms.grad[free].ravel()
 
-    n = 3 * int(free.sum())
-    if memory is None or memory.n != n or memory.size != settings.vector_storage:
-        memory = lbfgs.Memory(settings.vector_storage, n)
+    memory = lbfgs.Memory(settings.vector_storage, 3 * int(free.sum()))
     r = lbfgs.minimize(fun, X0[free].ravel(), settings.gtol, settings.max_evaluations,
                        settings.max_seconds, memory)
     X[free] = r.x.reshape(-1, 3)
-    return X, r, time.perf_counter() - t0, memory
+    return X, r, time.perf_counter() - t0
 
 
 def relax(model: EnergyModel, topo: Topology, rest_shape: np.ndarray, X0: np.ndarray,
-          fixed: np.ndarray, settings: RelaxSettings = RelaxSettings(),
-          memory: "lbfgs.Memory | None" = None) -> RelaxResult:
+          fixed: np.ndarray, settings: RelaxSettings = RelaxSettings()) -> RelaxResult:
     """Minimise the energy from ``X0`` with the ``fixed`` vertices held in place.
 
     Returns
@@ -149,9 +145,9 @@ def relax(model: EnergyModel, topo: Topology, rest_shape: np.ndarray, X0: np.nda
     free = ~np.asarray(fixed, dtype=bool)
     n = 3 * int(free.sum())
     if settings.method == "lbfgs":
-        X, r, seconds, memory = _relax_lbfgs(model, topo, rest_shape, X0, free, settings, memory)
+        X, r, seconds = _relax_lbfgs(model, topo, rest_shape, X0, free, settings)
         return _finish(model, topo, rest_shape, X, free, settings, r.status, r.iterations, r.evaluations,
-                       seconds, r.status == "NONFINITE", memory)
+                       seconds, r.status == "NONFINITE")
     t0 = time.perf_counter()
     with_grad = settings.method != "sbplx"
     obj = _Objective(model, topo, rest_shape, X0, free, settings.gtol, with_grad)
@@ -198,14 +194,14 @@ def relax(model: EnergyModel, topo: Topology, rest_shape: np.ndarray, X0: np.nda
     if not with_grad:
         # SubPlex has no force criterion: its convergence is NLopt's XTOL_REACHED
         res = _finish(model, topo, rest_shape, X, free, settings, status, iterations, obj.evaluations,
-                      time.perf_counter() - t0, obj.nonfinite, None, floor=False)
+                      time.perf_counter() - t0, obj.nonfinite, floor=False)
         return RelaxResult(**{**res.__dict__, "converged": (not obj.nonfinite) and code == 4})
     return _finish(model, topo, rest_shape, X, free, settings, status, iterations, obj.evaluations,
-                   time.perf_counter() - t0, obj.nonfinite, None)
+                   time.perf_counter() - t0, obj.nonfinite)
 
 
 def _finish(model, topo, rest_shape, X, free, settings, status, iterations, evaluations, seconds,
-            nonfinite, memory, floor=True) -> RelaxResult:
+            nonfinite, floor=True) -> RelaxResult:
     """Measure the force at the final point and decide convergence."""
     n = 3 * int(free.sum())
     terms = model.evaluate(X, topo, rest_shape, grad=True)
@@ -221,4 +217,4 @@ def _finish(model, topo, rest_shape, X, free, settings, status, iterations, eval
         # the round-off floor of this energy; accepted, and said so in the status
         converged, status = True, f"{status}_AT_FLOOR"
     return RelaxResult(X, terms.total, gnorm, iterations, evaluations, seconds, status, bool(converged),
-                       worst, memory)
+                       worst)

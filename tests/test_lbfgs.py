@@ -67,16 +67,6 @@ def test_evaluation_cap_is_respected():
     assert r.status == "MAXEVAL_REACHED" and r.evaluations <= 25 + lbfgs.MAX_BACKTRACKS
 
 
-def test_memory_state_round_trips_exactly():
-    A, b = _quadratic(n=8)
-    mem = lbfgs.Memory(3, 8)
-    fun = lambda x: (0.5 * x @ A @ x - b @ x, A @ x - b)
-    lbfgs.minimize(fun, np.zeros(8), 1e-3, 7, 60.0, mem)
-    g = np.arange(8.0)
-    back = lbfgs.Memory.from_state(3, mem.state())
-    assert np.array_equal(back.direction(g), mem.direction(g))
-
-
 @pytest.mark.parametrize("method", ["lbfgs", "nlopt-lbfgs"])
 def test_dome_relaxation_converges_to_the_same_minimum(method, dome4, relaxed_dome4):
     rest = dome4.rest_shape
@@ -84,3 +74,12 @@ def test_dome_relaxation_converges_to_the_same_minimum(method, dome4, relaxed_do
                 RelaxSettings(method=method, gtol=1e-7))
     assert res.converged and res.grad_norm < 1e-7
     assert np.abs(res.vertices - relaxed_dome4).max() < 1e-5
+
+
+def test_exact_preconditioner_solves_a_quadratic_in_one_step():
+    A, b = _quadratic(cond=1e6)
+    Ainv = np.linalg.inv(A)
+    fun = lambda x: (0.5 * x @ A @ x - b @ x, A @ x - b)
+    r = lbfgs.minimize(fun, np.zeros(len(b)), 1e-8, 100, 60.0, lbfgs.Memory(10, len(b)),
+                       precondition=lambda v: Ainv @ v)
+    assert r.status == "SUCCESS" and r.iterations <= 2
