@@ -9,7 +9,7 @@ base:
   lattice: {rings: 7}
   primordium: {axial: [-1, 2]}
   stop: {area_total: 393.6, max_steps: 1500}
-  output: {vertices_every: 10}
+  output: {vertices_every: 1}    # every step: the default Heun dt = 8 takes ~30-60 steps
 defaults: {kappa_f: 0.5, kappa_s: 0.1, eta: 0.0, mu_b: 0.1, lam: 0.0, division: false}
 grids:
   rg_sweep: {kappa_s: 0.05, kappa_f: [0.05, 0.25, 0.5]}
@@ -37,7 +37,7 @@ verification:
     stop: {area_ratio: 1.278, area_total: null, max_steps: 20000}
     output: {vertices_every: 50}
   dt: [1.0, 0.5, 0.25]
-  heun_dt: [1.0, 0.5]
+  heun_dt: [8.0, 2.0]
   gtol: [1.0e-3, 1.0e-4, 1.0e-5]
   tight_gtol: 1.0e-6
   quasi_static_steps: 3

@@ -8,7 +8,7 @@ base:                     # scene keys shared by every run (merged onto the simu
   lattice: {rings: 10}
   primordium: {axial: [-3, 4]}
   stop: {area_total: 850.0, max_steps: 1500}
-  output: {vertices_every: 10}
+  output: {vertices_every: 1}    # every step: the default Heun dt = 8 takes ~30-60 steps
 
 defaults:                 # values of the swept parameters where a grid does not set them
   kappa_f: 0.5
@@ -57,8 +57,8 @@ verification:             # `snakemake verify` (part of `all`): numerics, not ph
     stop: {area_ratio: 1.278, area_total: null, max_steps: 20000}
     output: {vertices_every: 50}
   dt: [1.0, 0.5, 0.25, 0.125, 0.0625]      # Euler; gtol fixed at tight_gtol
-  heun_dt: [1.0, 0.5, 0.25]
-  gtol: [1.0e-3, 1.0e-4, 1.0e-5]   # at dt = 1; reference: the tight_gtol run
+  heun_dt: [16.0, 8.0, 4.0, 2.0, 1.0]   # fixed steps (no rejection), gtol fixed at tight_gtol
+  gtol: [1.0e-3, 1.0e-4, 1.0e-5]   # at Euler dt = 1 and at the default Heun stepping
   tight_gtol: 1.0e-6
   quasi_static_steps: 6   # saved steps of the paper's reference run re-relaxed at tight_gtol
   stability_base:         # the stiff and extreme cases run on this small dome
@@ -76,7 +76,8 @@ verification:             # `snakemake verify` (part of `all`): numerics, not ph
     bending_10: {mechanics: {mu_b: 10.0}}
     eta_64: {growth: {eta: 64.0}}
     rg_past_10: {growth: {kappa_f: 2.0}}
-    dt_4: {growth: {dt: 4.0}}
+    dt_4_euler: {growth: {integrator: euler, dt: 4.0}}
+    dt_64_heun: {growth: {dt: 64.0}}   # rejections halve it as needed
     vertex_noise: {lattice: {jitter: 0.1}}
     shrunk_wall: {lattice: {pinch_wall: 0.01}}
     nearly_flat: {lattice: {radius: 200.0}}

@@ -1,7 +1,9 @@
 """Rest-shape growth: the Lockhart law with positive part and the eta stress feedback.
 
 ``dM0/dt = (k_c Delta - eta/2 (D Delta + Delta D))_+``, with ``k_c = kappa (1 + gamma)``,
-``gamma ~ U(-noise, noise)`` drawn afresh for every cell at every step, ``D`` the deviatoric
+``gamma ~ U(-noise, noise) / sqrt(dt)`` drawn afresh for every cell at every step (at the
+authors' dt = 1 their per-step draw; the 1/sqrt(dt) keeps the variance of the accumulated
+growth per unit time when dt changes, as for white noise), ``D`` the deviatoric
 stress and ``(.)_+`` the positive part (eigenvalues clamped at 0, so rest shapes never
 shrink). Since M0 is kept coaxial with M, Delta, the stress and the growth are all diagonal
 in M's principal frame, so a step only changes the two rest-shape eigenvalues.
@@ -52,11 +54,17 @@ def stress_principal(shape_eigs, rest_shape, area, law: GrowthLaw) -> np.ndarray
     return 2.0 * law.mu * strain + law.lam * strain.sum(axis=1, keepdims=True)
 
 
-def noisy_rates(kappa: np.ndarray, noise: float, rng: np.random.Generator) -> np.ndarray:
-    """``kappa (1 + gamma)`` with gamma uniform in [-noise, noise], one draw per cell."""
-    if noise == 0:
+def noise_draw(n_cells: int, noise: float, rng: np.random.Generator) -> np.ndarray | None:
+    """One uniform draw in [-1, 1] per cell (None without noise: the stream is not touched)."""
+    return None if noise == 0 else rng.uniform(-1.0, 1.0, size=n_cells)
+
+
+def noisy_rates(kappa: np.ndarray, noise: float, draw: np.ndarray | None, dt: float = 1.0) -> np.ndarray:
+    """``kappa (1 + gamma)``, ``gamma = draw * noise / sqrt(dt)`` (amplitude capped at 1 so
+    that no rate turns negative)."""
+    if draw is None or noise == 0:
         return np.asarray(kappa, dtype=float).copy()
-    return kappa * (1.0 + rng.uniform(-noise, noise, size=len(kappa)))
+    return kappa * (1.0 + min(1.0, noise / np.sqrt(dt)) * draw)
 
 
 def grow(shape_eigs: np.ndarray, rest_shape: np.ndarray, area: np.ndarray, kappa: np.ndarray,

@@ -21,7 +21,7 @@ import numpy as np
 
 from . import __version__, division, geometry, io, lattice, measure
 from .energy import EnergyModel
-from .growth import GrowthLaw, grow_tensor, noisy_rates
+from .growth import GrowthLaw, grow_tensor, noise_draw, noisy_rates
 from .relax import RelaxResult, RelaxSettings, relax
 from .scene import Scene
 from .tissue import BOUNDARY, MERISTEM, PRIMORDIUM, Tissue, Topology
@@ -40,6 +40,7 @@ class Model:
     relax: RelaxSettings
     dt: float
     area_factor: float | None
+    max_error: float | None = None   # Heun: a step whose error estimate exceeds it is redone at dt/2
 
 
 def model_from_scene(scene: Scene) -> Model:
@@ -52,7 +53,7 @@ def model_from_scene(scene: Scene) -> Model:
                     mu=mech["mu"], lam=mech["lam"])
     div = scene["division"]
     return Model(energy, frame, g["integrator"], law, RelaxSettings(**scene["relax"]), float(g["dt"]),
-                 div["area_factor"] if div["enabled"] else None)
+                 div["area_factor"] if div["enabled"] else None, g["max_error"])
 
 
 def initial_tissue(scene: Scene) -> Tissue:
@@ -147,7 +148,7 @@ def tissue_row(tissue: Tissue, geo: measure.CellGeometry, terms, result: RelaxRe
 
 
 def _save_checkpoint(path: Path, tissue: Tissue, rng: np.random.Generator, initial_area_total: float,
-                     last: RelaxResult | None, rest, previous) -> None:
+                     last: RelaxResult | None, rest, previous, stepper: dict) -> None:
     # the coaxial frame relaxes with eigenvalues fixed on the pre-relaxation axes: keep them
     rest_eigs = rest if isinstance(rest, np.ndarray) else np.zeros((0, 2))
     previous = previous if previous is not None else np.zeros((0, 3))
@@ -157,7 +158,7 @@ def _save_checkpoint(path: Path, tissue: Tissue, rng: np.random.Generator, initi
                  growth_rate=tissue.growth_rate,
                  initial_area=tissue.initial_area, top_cell=tissue.top_cell, step=tissue.step,
                  time=tissue.time, control_cell=tissue.control_cell, rng_state=json.dumps(rng.bit_generator.state),
-                 initial_area_total=initial_area_total,
+                 initial_area_total=initial_area_total, stepper=json.dumps(stepper),
                  last=json.dumps(None if last is None else {
                      "iterations": last.iterations, "evaluations": last.evaluations,
                      "seconds": last.seconds, "grad_norm": last.grad_norm, "status": last.status,
@@ -177,10 +178,11 @@ def _load_checkpoint(path: Path):
     result = None if last is None else RelaxResult(tissue.vertices, **last)
     rest = z["rest_eigs"] if len(z["rest_eigs"]) else None
     previous = z["previous"] if len(z["previous"]) else None
-    return tissue, rng, float(z["initial_area_total"]), result, rest, previous
+    stepper = json.loads(str(z["stepper"])) if "stepper" in z.files else {}
+    return tissue, rng, float(z["initial_area_total"]), result, rest, previous, stepper
 
 
-def _heun(model: Model, tissue: Tissue, geo, M0, g1, kappa):
+def _heun(model: Model, tissue: Tissue, geo, M0, g1, kappa, dt):
     """Second-order (Heun) growth update: relax at the Euler prediction, average the rates.
 
     Returns the new rest tensors (in the cells' current planes), the local error estimate
@@ -193,7 +195,7 @@ def _heun(model: Model, tissue: Tissue, geo, M0, g1, kappa):
     pred = pred.with_(vertices=res.vertices)
     geo_p = measure.cell_geometry(res.vertices, pred.topology, model.energy.mixed_area)
     M0p = measure.current_rest_tensor(pred, geo_p, model.rest_frame, rest_p)
-    g2 = grow_tensor(geo_p.M, M0p, geo_p.normal, geo_p.area, kappa, model.law, model.dt)
+    g2 = grow_tensor(geo_p.M, M0p, geo_p.normal, geo_p.area, kappa, model.law, dt)
     if model.rest_frame == "coaxial":
         # the coaxial rest shape follows M's axes: carry G2's components along them
         e = np.einsum("cki,cij,ckj->ck", geo_p.axes, g2.rate, geo_p.axes)
@@ -207,8 +209,37 @@ def _heun(model: Model, tissue: Tissue, geo, M0, g1, kappa):
         G2 = R @ g2.rate @ R.transpose(0, 2, 1)
     rate = 0.5 * (g1.rate + G2)
     norm = np.sqrt(np.einsum("cij,cij->c", M0, M0))
-    err = 0.5 * model.dt * float(np.max(np.sqrt(np.einsum("cij,cij->c", G2 - g1.rate, G2 - g1.rate)) / norm))
-    return M0 + model.dt * rate, err, res.evaluations
+    err = 0.5 * dt * float(np.max(np.sqrt(np.einsum("cij,cij->c", G2 - g1.rate, G2 - g1.rate)) / norm))
+    return M0 + dt * rate, err, res.evaluations
+
+
+MAX_HALVINGS = 64   # a Heun step is rejected at most down to growth.dt / MAX_HALVINGS
+
+
+def _step_size(model: Model, stepper: dict, A_T: float, target: float | None) -> float:
+    """The step to try: the controller's proposal, shortened to land on the area target.
+
+    Euler keeps ``growth.dt`` (the authors' variant: one update per step).
+    """
+    if model.integrator != "heun":
+        return model.dt
+    dt = stepper["dt"]
+    rate = stepper["rate"]
+    if target is not None and rate is not None and rate > 0 and A_T + rate * dt > target:
+        # aim 2 % past the target so that the next step crosses it
+        dt = min(dt, max(1.02 * (target - A_T) / rate, model.dt / MAX_HALVINGS))
+    return dt
+
+
+def _next_step(model: Model, stepper: dict, dt: float, error: float, A_T: float) -> dict:
+    """Controller of the Heun step (second order: dt ~ sqrt(max_error / error)), at most
+    ``growth.dt``; the area growth rate of the step just taken, for landing on the target."""
+    proposal = model.dt
+    if model.integrator == "heun" and model.max_error is not None and error > 0 and np.isfinite(error):
+        proposal = min(model.dt, dt * min(2.0, 0.9 * np.sqrt(model.max_error / error)))
+    rate = None if stepper["area"] is None else (A_T - stepper["area"]) / stepper["last_dt"]
+    return {"dt": float(proposal), "area": A_T, "rate": stepper.get("rate") if rate is None else float(rate),
+            "last_dt": dt}
 
 
 def _record_shape(writer: io.PartWriter, tissue: Tissue) -> None:
@@ -313,8 +344,10 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
     writer = io.PartWriter(out, meta)
     every = scene["output"]["vertices_every"]
     stop = scene["stop"]
+    stepper = {"dt": model.dt, "area": None, "rate": None}
     if ckpt is not None:
-        tissue, rng, area0, result, rest, previous = _load_checkpoint(ckpt)
+        tissue, rng, area0, result, rest, previous, saved = _load_checkpoint(ckpt)
+        stepper.update(saved)
         if rest is None:
             rest = tissue.rest_for(model.rest_frame)
         writer.drop_after(tissue.step - 1)
@@ -338,16 +371,37 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         geo = measure.cell_geometry(tissue.vertices, tissue.topology, model.energy.mixed_area)
         terms = model.energy.evaluate(tissue.vertices, tissue.topology, rest, grad=False)
         M0 = measure.current_rest_tensor(tissue, geo, model.rest_frame, rest)
-        kappa = noisy_rates(tissue.growth_rate, model.law.noise, rng)
-        gstep = grow_tensor(geo.M, M0, geo.normal, geo.area, kappa, model.law, model.dt)
+        draw = noise_draw(tissue.n_cells, model.law.noise, rng)
         A_T = float(geo.area.sum())
         done = (target is not None and A_T >= target) or tissue.step >= stop["max_steps"]
-        new_rest, error, extra = gstep.rest_tensor, float("nan"), 0
-        if model.integrator == "heun" and not done:
-            new_rest, error, extra = _heun(model, tissue, geo, M0, gstep, kappa)
+        dt = _step_size(model, stepper, A_T, target)
+        extra, rejected, failure = 0, 0, ""
+        while True:
+            kappa = noisy_rates(tissue.growth_rate, model.law.noise, draw, dt)
+            gstep = grow_tensor(geo.M, M0, geo.normal, geo.area, kappa, model.law, dt)
+            new_rest, error = gstep.rest_tensor, float("nan")
+            if model.integrator != "heun" or done:
+                break
+            try:
+                new_rest, error, e = _heun(model, tissue, geo, M0, gstep, kappa, dt)
+                extra += e
+            except SimulationError as exc:
+                if model.max_error is None:
+                    raise
+                error, failure = float("inf"), str(exc)
+            if model.max_error is None or error <= model.max_error:
+                break
+            if dt / 2 < model.dt / MAX_HALVINGS:
+                cause = failure if error == float("inf") else f"its error estimate {error:.3g}"
+                raise SimulationError(f"step {tissue.step + 1}: the Heun step was rejected down to dt = {dt:.3g} "
+                                      f"(growth.dt / {MAX_HALVINGS}): {cause} (growth.max_error = "
+                                      f"{model.max_error:g})")
+            dt, rejected = dt / 2, rejected + 1
         trow = tissue_row(tissue, geo, terms, result)
         trow["growth_error"] = np.array([error])
         trow["predictor_evaluations"] = np.array([extra])
+        trow["dt"] = np.array([float("nan") if done else dt])
+        trow["rejected_steps"] = np.array([rejected])
         writer.add("tissue", trow)
         writer.add("cells", measure.cell_rows(tissue, geo, M0, gstep))
         if done or tissue.step % every == 0:
@@ -379,10 +433,11 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
                 _record_shape(writer, tissue)  # the last good shape, for the figures
             writer.flush(step - 1)
             raise
-        tissue = tissue.with_(vertices=result.vertices, step=step, time=step * model.dt)
+        tissue = tissue.with_(vertices=result.vertices, step=step, time=tissue.time + dt)
+        stepper = _next_step(model, stepper, dt, error, A_T)
         if step % checkpoint_every == 0:
             writer.flush(step - 1)
-            _save_checkpoint(writer.parts / "checkpoint.npz", tissue, rng, area0, result, rest, previous)
+            _save_checkpoint(writer.parts / "checkpoint.npz", tissue, rng, area0, result, rest, previous, stepper)
     if bar is not None:
         bar.close()
     writer.flush(tissue.step)

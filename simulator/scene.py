@@ -26,13 +26,13 @@ DEFAULTS: dict[str, Any] = {
     "mechanics": {"mu": 1.0, "lam": 0.0, "mu_b": 0.1, "pressure": 0.0125875, "H0": 0.0,
                   "mixed_area": "barycentric", "gap_smoothing": 1e-3,
                   "rest_frame": "coaxial", "barrier_min": 0.1, "barrier_stiffness": 0.01},
-    "growth": {"kappa_s": 0.1, "kappa_f": 0.5, "eta": 8.0, "noise": 0.1, "dt": 1.0,
-               "driver": "deformation", "stress": "paper", "integrator": "euler"},
+    "growth": {"kappa_s": 0.1, "kappa_f": 0.5, "eta": 8.0, "noise": 0.1, "dt": 8.0,
+               "driver": "deformation", "stress": "paper", "integrator": "heun", "max_error": 0.02},
     "division": {"enabled": False, "area_factor": 2.0},
     "relax": {"method": "lbfgs", "gtol": 1e-5, "max_evaluations": 20000, "max_seconds": 120.0,
               "vector_storage": 10, "restarts": 3, "xtol_abs": 1e-5, "initial_step": 1e-3},
     "stop": {"area_total": 850.0, "area_ratio": None, "max_steps": 3000},
-    "output": {"vertices_every": 10},
+    "output": {"vertices_every": 1},
 }
 
 _num = {"type": "number"}
@@ -74,6 +74,7 @@ SCHEMA = _obj({
         "driver": {"enum": ["strain", "deformation"]},
         "stress": {"enum": ["authors", "paper"]},
         "integrator": {"enum": ["euler", "heun"]},
+        "max_error": {"type": ["number", "null"], "exclusiveMinimum": 0, "maximum": 1},
     }),
     "division": _obj({
         "enabled": {"type": "boolean"},

@@ -33,26 +33,33 @@ def _quantities(folder: Path) -> dict:
 def work_precision(folders: dict[str, Path]) -> pd.DataFrame:
     """Error of h, A_p (at the area target) and r_g against wall time, per knob.
 
-    References: for the time step, Richardson extrapolation of the two finest Euler runs
-    (first order: ``2 Q(dt/2) - Q(dt)``); for the tolerance, the Euler dt = 1 run relaxed at
-    the tight tolerance.
+    Knobs, from the case names: ``euler_dt*`` and ``heun_dt*`` (fixed steps at the tight
+    tolerance), ``gtol_euler*`` and ``gtol_heun*`` (the tolerance at Euler dt = 1 and at the
+    pipeline's default stepping). Every error is against one reference, the Richardson
+    extrapolation of the two finest Euler runs (first order: ``2 Q(dt/2) - Q(dt)``), so that a
+    tolerance series flattens at the time-step error of its stepping.
     """
     rows = [dict(case=k, **_quantities(Path(v))) for k, v in folders.items()]
     d = pd.DataFrame(rows)
-    d["knob"] = np.where(d["case"].str.startswith("gtol"), "gtol",
-                         np.where(d["integrator"] == "heun", "dt_heun", "dt_euler"))
+    d["knob"] = d["case"].str.extract(r"^(euler_dt|heun_dt|gtol_euler|gtol_heun)", expand=False)
+    d["knob"] = d["knob"].replace({"euler_dt": "dt_euler", "heun_dt": "dt_heun"})
+    if d["knob"].isna().any():
+        raise ValueError(f"unknown work-precision cases: {list(d.loc[d['knob'].isna(), 'case'])}")
     qs = ["height", "area_primordium", "r_g"]
     eu = d[d["knob"] == "dt_euler"].sort_values("dt")
-    ref_dt = {q: 2 * eu[q].iloc[0] - eu[q].iloc[1] for q in qs}
-    # tolerance reference: the Euler dt = 1 run, relaxed at the tight tolerance
-    tight = eu[np.isclose(eu["dt"], 1.0)]
-    tol = d[d["knob"] == "gtol"].sort_values("gtol")
-    ref_tol = {q: (tight[q].iloc[0] if len(tight) else tol[q].iloc[0]) for q in qs}
+    if len(eu) < 2:
+        raise ValueError("the work-precision study needs at least two Euler time steps (verification.dt)")
     for q in qs:
-        ref = np.where(d["knob"] == "gtol", ref_tol[q], ref_dt[q])
+        ref = 2 * eu[q].iloc[0] - eu[q].iloc[1]
         d[f"{q}_ref"] = ref
-        d[f"{q}_error"] = np.abs(d[q] - ref) / np.abs(ref)
+        d[f"{q}_error"] = np.abs(d[q] - ref) / abs(ref)
     return d
+
+
+def cheapest_within(d: pd.DataFrame, q: str = "height", tolerance: float = 0.01) -> pd.Series:
+    """The fastest run whose error in ``q`` is within ``tolerance`` (relative)."""
+    ok = d[d[f"{q}_error"] <= tolerance]
+    return ok.sort_values("seconds").iloc[0] if len(ok) else pd.Series(dtype=object)
 
 
 def observed_order(d: pd.DataFrame, knob: str, q: str = "height") -> float:
@@ -61,6 +68,10 @@ def observed_order(d: pd.DataFrame, knob: str, q: str = "height") -> float:
     s = d[(d["knob"] == knob) & (d[f"{q}_error"] > 0)].sort_values("dt")
     if knob == "dt_euler":
         s = s.iloc[2:] if len(s) > 3 else s.iloc[1:]
+    else:
+        # steps whose error is within 10x of the Euler reference's own error are at its floor
+        floor = 10 * float(d[d["knob"] == "dt_euler"].sort_values("dt")[f"{q}_error"].iloc[0])
+        s = s[s[f"{q}_error"] > floor]
     if len(s) < 2:
         return float("nan")
     return float(np.polyfit(np.log(s["dt"]), np.log(s[f"{q}_error"]), 1)[0])

@@ -14,7 +14,7 @@ from simulator.run import simulate
 from simulator.scene import validate
 
 ROOT = Path(__file__).resolve().parents[1]
-SCENE = {"lattice": {"rings": 3}, "primordium": {"axial": [0, 1]},
+SCENE = {"lattice": {"rings": 3}, "primordium": {"axial": [0, 1]}, "growth": {"integrator": "euler", "dt": 1.0},
          "stop": {"area_total": None, "max_steps": 800}, "output": {"vertices_every": 100}}
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from simulator.growth import GrowthLaw, grow, noisy_rates, stress_principal
+from simulator.growth import GrowthLaw, grow, noise_draw, noisy_rates, stress_principal
 
 
 def one(shape, rest, area=2.6, kappa=0.1, **law):
@@ -193,9 +193,8 @@ def test_eta_rescales_with_stress():
 # ---------------------------------------------------------------------------------------
 def test_noisy_rates_bounds_and_reproducibility():
     kappa = np.repeat([0.1, 0.5], 5000)
-    r1 = noisy_rates(kappa, 0.1, np.random.default_rng(42))
-    r2 = noisy_rates(kappa, 0.1, np.random.default_rng(42))
-    r3 = noisy_rates(kappa, 0.1, np.random.default_rng(43))
+    rates = lambda seed, dt=1.0: noisy_rates(kappa, 0.1, noise_draw(len(kappa), 0.1, np.random.default_rng(seed)), dt)
+    r1, r2, r3 = rates(42), rates(42), rates(43)
     assert np.all(r1 >= 0.9 * kappa) and np.all(r1 <= 1.1 * kappa)
     np.testing.assert_array_equal(r1, r2)
     assert not np.array_equal(r1, r3)
@@ -207,10 +206,24 @@ def test_noisy_rates_bounds_and_reproducibility():
     # each cell gets its own draw
     assert len(np.unique(r1[:5000])) == 5000
     # noise = 0 returns kappa itself (a copy)
-    r0 = noisy_rates(kappa, 0.0, np.random.default_rng(0))
+    assert noise_draw(len(kappa), 0.0, np.random.default_rng(0)) is None
+    r0 = noisy_rates(kappa, 0.0, None)
     np.testing.assert_array_equal(r0, kappa)
     r0[0] = -1
     assert kappa[0] == 0.1
+
+
+def test_noise_is_white_in_time():
+    """Over a unit of time, n steps of dt = 1/n accumulate the variance of one dt = 1 step."""
+    kappa = np.full(20000, 0.5)
+    rng = np.random.default_rng(7)
+    one = noisy_rates(kappa, 0.1, noise_draw(len(kappa), 0.1, rng), 1.0) - kappa
+    quarter = sum(0.25 * (noisy_rates(kappa, 0.1, noise_draw(len(kappa), 0.1, rng), 0.25) - kappa)
+                  for _ in range(4))
+    assert quarter.var() == pytest.approx(one.var(), rel=0.05)
+    # amplitude capped at 1: rates never turn negative however small dt is
+    tiny = noisy_rates(kappa, 0.5, noise_draw(len(kappa), 0.5, rng), 1e-4)
+    assert tiny.min() >= 0 and tiny.max() <= 2 * 0.5
 
 
 # ---------------------------------------------------------------------------------------

@@ -84,7 +84,8 @@ def test_stopped_run_keeps_its_tables(tmp_path):
         simulate(scene, tmp_path / "a")
     st = json.loads((tmp_path / "a" / "run.json").read_text())
     assert st["status"] == "failed" and "did not converge" in st["message"]
-    scene = validate({**SMALL, "relax": {"max_evaluations": 400}, "growth": {"kappa_f": 50.0, "eta": 0.0}})
+    scene = validate({**SMALL, "relax": {"max_evaluations": 400},
+                      "growth": {"kappa_f": 50.0, "eta": 0.0, "integrator": "euler", "dt": 1.0}})
     out = simulate(scene, tmp_path / "b", keep_partial=True)
     st = json.loads((out / "run.json").read_text())
     t = pd.read_parquet(out / "tissue.parquet")
@@ -92,6 +93,29 @@ def test_stopped_run_keeps_its_tables(tmp_path):
     assert st["status"] == "stopped"
     assert f"step {t['step'].iloc[-1] + 1}: relaxation did not converge" in st["message"]
     assert t["step"].iloc[-1] >= 1 and (out / "vertices.parquet").exists()
+
+
+def test_heun_rejects_large_steps_and_lands_on_the_area_target(tmp_path):
+    """dt = 64 is far too large for r_g past 10: steps are halved until the error estimate is
+    under growth.max_error, and the last step is shortened to end near the area target."""
+    data = {"lattice": {"rings": 3}, "primordium": {"axial": [0, 1]}, "growth": {"kappa_f": 2.0, "dt": 64.0},
+            "stop": {"area_ratio": 1.3, "area_total": None, "max_steps": 200}}
+    out = simulate(validate(data), tmp_path / "r")
+    t = pd.read_parquet(out / "tissue.parquet")
+    assert json.loads((out / "run.json").read_text())["status"] == "complete"
+    taken = t["dt"].to_numpy()[:-1]
+    assert t["rejected_steps"].iloc[0] >= 1 and taken.max() < 64.0
+    assert np.all(t["growth_error"].to_numpy()[:-1] <= 0.02)
+    np.testing.assert_allclose(np.diff(t["time"]), taken)
+    ratio = t["area_total"].to_numpy() / t["area_total"].iloc[0]
+    assert ratio[-2] < 1.3 <= ratio[-1] < 1.3 + 0.1 * (ratio[-2] - ratio[-3]) + 1e-3
+
+
+def test_heun_step_rejected_to_its_floor_stops_naming_the_step(tmp_path):
+    data = {**SMALL, "growth": {"kappa_f": 50.0, "eta": 0.0, "max_error": 1e-6}}
+    with pytest.raises(SimulationError, match=r"step 1: the Heun step was rejected down to dt = 0\.125 "
+                                              r"\(growth.dt / 64\).*growth.max_error = 1e-06"):
+        simulate(validate(data), tmp_path / "r")
 
 
 def _cli(*args):

@@ -20,6 +20,8 @@ growth:
   kappa_f: 0.5
   kappa_s: 0.1
   eta: 8.0
+  integrator: euler     # one growth update per relaxation, as theirs
+  dt: 1.0
 relax:
   gtol: 1.0e-4
 stop:

@@ -506,18 +506,20 @@ def stiffnessReorganisationn0(runs, params):
 def work_precision_figure(d: pd.DataFrame):
     """Log-log error against relaxation wall time, per knob, for h, A_p and r_g."""
     fig, axes = plt.subplots(1, 3, figsize=(9, 3.0))
-    styles = {"dt_euler": ("o-", "Euler, dt"), "dt_heun": ("s-", "Heun, dt"), "gtol": ("^--", "Euler dt=1, gtol")}
+    styles = {"dt_euler": ("o-", "Euler, dt"), "dt_heun": ("s-", "Heun, dt"),
+              "gtol_euler": ("^--", "Euler dt=1, gtol"), "gtol_heun": ("v--", "Heun (default), gtol")}
     for ax, q, lab in zip(axes, ["height", "area_primordium", "r_g"], ["$h$", "$A_p$", "$r_g$"]):
         for knob, (st, name) in styles.items():
             s = d[(d["knob"] == knob) & (d[f"{q}_error"] > 0)].sort_values("seconds")
             if len(s):
                 ax.loglog(s["seconds"], s[f"{q}_error"], st, ms=4, label=name)
                 for _, r in s.iterrows():
-                    txt = f"{r['gtol']:.0e}" if knob == "gtol" else f"{r['dt']:g}"
+                    txt = f"{r['gtol']:.0e}" if knob.startswith("gtol") else f"{r['dt']:g}"
                     ax.annotate(txt, (r["seconds"], r[f"{q}_error"]), fontsize=5, xytext=(2, 2),
                                 textcoords="offset points")
         ax.set_xlabel("relaxation wall time (s)")
         ax.set_ylabel(f"relative error of {lab} at the area target")
+        ax.axhline(0.01, color="0.6", lw=0.6, ls=":")
     axes[0].legend(fontsize=6)
     fig.tight_layout()
     return fig

@@ -2,13 +2,16 @@
 stiff and extreme cases, and a quasi-static re-relaxation of the reference run."""
 V = config["verification"]
 VERIFY = {}
+_EULER = {"integrator": "euler", "dt": 1.0}
 for _dt in V["dt"]:
-    VERIFY[f"euler_dt{_dt:g}"] = merge_dicts(V["base"], {"growth": {"dt": _dt}, "relax": {"gtol": V["tight_gtol"]}})
-for _dt in V["heun_dt"]:
-    VERIFY[f"heun_dt{_dt:g}"] = merge_dicts(V["base"], {"growth": {"dt": _dt, "integrator": "heun"},
+    VERIFY[f"euler_dt{_dt:g}"] = merge_dicts(V["base"], {"growth": {**_EULER, "dt": _dt},
+                                                    "relax": {"gtol": V["tight_gtol"]}})
+for _dt in V["heun_dt"]:   # fixed steps: no rejection
+    VERIFY[f"heun_dt{_dt:g}"] = merge_dicts(V["base"], {"growth": {"dt": _dt, "integrator": "heun", "max_error": None},
                                                    "relax": {"gtol": V["tight_gtol"]}})
-for _g in V["gtol"]:
-    VERIFY[f"gtol{_g:g}"] = merge_dicts(V["base"], {"relax": {"gtol": _g}})
+for _g in V["gtol"]:       # at the authors' stepping and at the base scene's (the pipeline default)
+    VERIFY[f"gtol_euler{_g:g}"] = merge_dicts(V["base"], {"growth": _EULER, "relax": {"gtol": _g}})
+    VERIFY[f"gtol_heun{_g:g}"] = merge_dicts(V["base"], {"relax": {"gtol": _g}})
 STABILITY = {name: merge_dicts(V["stability_base"], over) for name, over in V["stability"].items()}
 for _name, _sc in {**VERIFY, **STABILITY}.items():
     _sc["name"] = f"verify-{_name}"

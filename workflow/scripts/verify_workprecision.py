@@ -11,6 +11,8 @@ folders = {c: Path(f).parent for c, f in zip(snakemake.params.cases, snakemake.i
 d = verify.work_precision(folders)
 for knob in ("dt_euler", "dt_heun"):
     d.loc[d["knob"] == knob, "observed_order_h"] = verify.observed_order(d, knob)
+best = verify.cheapest_within(d, "height", 0.01)
+d["cheapest_within_1pc_h"] = d["case"] == best.get("case")
 io.write_csv(snakemake.output.csv, d)
 apply_style()
 fig = work_precision_figure(d)
