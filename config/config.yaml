@@ -8,7 +8,8 @@ base:                     # scene keys shared by every run (merged onto the simu
   lattice: {rings: 10}
   primordium: {axial: [-3, 4]}
   stop: {area_total: 850.0, max_steps: 1500}
-  output: {vertices_every: 1}    # every step: the default Heun dt = 8 takes ~30-60 steps
+  growth: {dt: 4.0}       # Heun (the default integrator); at L = 10 dt = 8 is 2.5 % off in h (benchmarks/timestep_check.py)
+  output: {vertices_every: 1}    # every step: Heun dt = 4 takes ~40-80 steps
 
 defaults:                 # values of the swept parameters where a grid does not set them
   kappa_f: 0.5
