@@ -1,9 +1,9 @@
 """Time-step error at the paper's tissue size (L = 10), next to the L = 7 verification study.
 
 Runs the default scene (r_g 4.8, eta 8) without noise with Euler dt = 1 and 1/2 and Heun
-dt = 8 and 4, and prints h at A_T = 800 and 850 with its error against two extrapolations:
-Richardson of the Euler pair (first order) and of the Heun pair (second order). Four L = 10
-runs, ~5 min on 2 cores.
+dt = 8, 4 and 2, and prints h at A_T = 800 and 850 with its error against two extrapolations:
+Richardson of the Euler pair (first order) and of the finest Heun pair (second order). Five
+L = 10 runs, ~6 min on 2 cores.
 
     python benchmarks/timestep_check.py [--jobs 2]
 """
@@ -21,7 +21,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-CASES = [("euler", 1.0), ("euler", 0.5), ("heun", 8.0), ("heun", 4.0)]
+CASES = [("euler", 1.0), ("euler", 0.5), ("heun", 8.0), ("heun", 4.0), ("heun", 2.0)]
 
 
 def one(case):
@@ -53,7 +53,7 @@ def main():
     for a in (800, 850):
         k = f"h{a}"
         ref_e = 2 * by["euler", 0.5][k] - by["euler", 1.0][k]
-        ref_h = by["heun", 4.0][k] + (by["heun", 4.0][k] - by["heun", 8.0][k]) / 3
+        ref_h = by["heun", 2.0][k] + (by["heun", 2.0][k] - by["heun", 4.0][k]) / 3
         for r in rows:
             r[f"err{a}_vs_euler_richardson"] = abs(r[k] - ref_e) / ref_e
             r[f"err{a}_vs_heun_richardson"] = abs(r[k] - ref_h) / ref_h

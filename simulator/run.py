@@ -182,15 +182,33 @@ def _load_checkpoint(path: Path):
     return tissue, rng, float(z["initial_area_total"]), result, rest, previous, stepper
 
 
-def _heun(model: Model, tissue: Tissue, geo, M0, g1, kappa, dt):
+def _best_start(model: Model, topo: Topology, rest, candidates) -> np.ndarray:
+    """The candidate start of a relaxation with the lowest energy (the first on ties)."""
+    shaped = [X for X in candidates if X is not None and X.shape == candidates[0].shape]
+    if len(shaped) == 1:
+        return shaped[0]
+    energies = [model.energy.evaluate(X, topo, rest, grad=False).total for X in shaped]
+    return shaped[int(np.argmin(energies))]
+
+
+def _secant(X: np.ndarray, previous: np.ndarray | None, ratio: float) -> np.ndarray | None:
+    """Linear extrapolation of the relaxed shape by ``ratio`` x the last step."""
+    if previous is None or previous.shape != X.shape:
+        return None
+    return X + ratio * (X - previous)
+
+
+def _heun(model: Model, tissue: Tissue, geo, M0, g1, kappa, dt, guess=None):
     """Second-order (Heun) growth update: relax at the Euler prediction, average the rates.
 
     Returns the new rest tensors (in the cells' current planes), the local error estimate
-    ``dt/2 max_c |G2 - G1| / |M0|`` and the evaluations the predictor relaxation cost.
+    ``dt/2 max_c |G2 - G1| / |M0|``, the evaluations the predictor relaxation cost and the
+    predicted relaxed vertices (a good start for the corrector's relaxation).
     """
     pred = tissue.with_(rest_tensor=g1.rest_tensor, rest_normal=geo.normal)
     rest_p = pred.rest_for(model.rest_frame)
-    res = relax(model.energy, pred.topology, rest_p, pred.vertices, pred.fixed, model.relax)
+    start = _best_start(model, pred.topology, rest_p, [pred.vertices, guess])
+    res = relax(model.energy, pred.topology, rest_p, start, pred.fixed, model.relax)
     check_tissue(pred, res, tissue.step + 1)
     pred = pred.with_(vertices=res.vertices)
     geo_p = measure.cell_geometry(res.vertices, pred.topology, model.energy.mixed_area)
@@ -210,7 +228,7 @@ def _heun(model: Model, tissue: Tissue, geo, M0, g1, kappa, dt):
     rate = 0.5 * (g1.rate + G2)
     norm = np.sqrt(np.einsum("cij,cij->c", M0, M0))
     err = 0.5 * dt * float(np.max(np.sqrt(np.einsum("cij,cij->c", G2 - g1.rate, G2 - g1.rate)) / norm))
-    return M0 + dt * rate, err, res.evaluations
+    return M0 + dt * rate, err, res.evaluations, res.vertices
 
 
 MAX_HALVINGS = 64   # a Heun step is rejected at most down to growth.dt / MAX_HALVINGS
@@ -375,7 +393,7 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         A_T = float(geo.area.sum())
         done = (target is not None and A_T >= target) or tissue.step >= stop["max_steps"]
         dt = _step_size(model, stepper, A_T, target)
-        extra, rejected, failure = 0, 0, ""
+        extra, rejected, failure, predicted = 0, 0, "", None
         while True:
             kappa = noisy_rates(tissue.growth_rate, model.law.noise, draw, dt)
             gstep = grow_tensor(geo.M, M0, geo.normal, geo.area, kappa, model.law, dt)
@@ -383,7 +401,9 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
             if model.integrator != "heun" or done:
                 break
             try:
-                new_rest, error, e = _heun(model, tissue, geo, M0, gstep, kappa, dt)
+                last_dt = stepper.get("last_dt") or dt
+                new_rest, error, e, predicted = _heun(model, tissue, geo, M0, gstep, kappa, dt,
+                                                      _secant(tissue.vertices, previous, dt / last_dt))
                 extra += e
             except SimulationError as exc:
                 if model.max_error is None:
@@ -416,13 +436,11 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         if model.area_factor is not None:
             tissue, _ = division.divide(tissue, model.area_factor)
         rest = tissue.rest_for(model.rest_frame)
-        X0 = tissue.vertices
-        if previous is not None and previous.shape == X0.shape:
-            # secant predictor (the relaxed shape moves smoothly), kept only if it is better
-            guess = X0 + (X0 - previous)
-            e_guess = model.energy.evaluate(guess, tissue.topology, rest, grad=False).total
-            if e_guess < model.energy.evaluate(X0, tissue.topology, rest, grad=False).total:
-                X0 = guess
+        # start from the lowest-energy guess: the current shape, its secant extrapolation (the
+        # relaxed shape moves smoothly) or Heun's predicted shape
+        last_dt = stepper.get("last_dt") or dt
+        X0 = _best_start(model, tissue.topology, rest,
+                         [tissue.vertices, _secant(tissue.vertices, previous, dt / last_dt), predicted])
         previous = tissue.vertices
         result = relax(model.energy, tissue.topology, rest, X0, tissue.fixed, model.relax)
         step = tissue.step + 1
