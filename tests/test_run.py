@@ -172,7 +172,7 @@ def test_relaxation_starts_from_the_lowest_energy_guess(dome4, relaxed_dome4):
 
     model = model_from_scene(validate({"lattice": {"rings": 4}, "primordium": {"axial": [0, 1]}}))
     rest = dome4.rest_for(model.rest_frame)
-    far = relaxed_dome4 + 0.05
+    far = relaxed_dome4 + 0.05 * np.random.default_rng(0).normal(size=relaxed_dome4.shape)
     assert _best_start(model, dome4.topology, rest, [far, relaxed_dome4]) is relaxed_dome4
     assert _best_start(model, dome4.topology, rest, [far, relaxed_dome4[:-1], None]) is far   # wrong shape: skipped
     np.testing.assert_allclose(_secant(far, relaxed_dome4, 0.5), far + 0.5 * (far - relaxed_dome4))
