@@ -99,3 +99,15 @@ def replicate_band(frames: list[pd.DataFrame], key: str = "area_total") -> pd.Da
     mean = g.mean()
     std = g.std(ddof=1) if len(frames) > 1 else mean * 0.0
     return mean.join(std, rsuffix="_sd").reset_index()
+
+
+def relax_seconds(tissue: pd.DataFrame) -> float:
+    """Relaxation seconds of a run (a tissue table), Heun's predictor relaxations included."""
+    extra = tissue["predictor_seconds"].sum() if "predictor_seconds" in tissue else 0.0
+    return float(tissue["seconds"].sum() + extra)
+
+
+def relax_evaluations(tissue: pd.DataFrame) -> int:
+    """Energy evaluations of a run, Heun's predictor relaxations included."""
+    extra = tissue["predictor_evaluations"].sum() if "predictor_evaluations" in tissue else 0
+    return int(tissue["evaluations"].sum() + extra)

@@ -202,7 +202,7 @@ def _heun(model: Model, tissue: Tissue, geo, M0, g1, kappa, dt, guess=None):
     """Second-order (Heun) growth update: relax at the Euler prediction, average the rates.
 
     Returns the new rest tensors (in the cells' current planes), the local error estimate
-    ``dt/2 max_c |G2 - G1| / |M0|``, the evaluations the predictor relaxation cost and the
+    ``dt/2 max_c |G2 - G1| / |M0|``, the predictor's relaxation result and the
     predicted relaxed vertices (a good start for the corrector's relaxation).
     """
     pred = tissue.with_(rest_tensor=g1.rest_tensor, rest_normal=geo.normal)
@@ -228,7 +228,7 @@ def _heun(model: Model, tissue: Tissue, geo, M0, g1, kappa, dt, guess=None):
     rate = 0.5 * (g1.rate + G2)
     norm = np.sqrt(np.einsum("cij,cij->c", M0, M0))
     err = 0.5 * dt * float(np.max(np.sqrt(np.einsum("cij,cij->c", G2 - g1.rate, G2 - g1.rate)) / norm))
-    return M0 + dt * rate, err, res.evaluations, res.vertices
+    return M0 + dt * rate, err, res, res.vertices
 
 
 MAX_HALVINGS = 64   # a Heun step is rejected at most down to growth.dt / MAX_HALVINGS
@@ -393,7 +393,7 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         A_T = float(geo.area.sum())
         done = (target is not None and A_T >= target) or tissue.step >= stop["max_steps"]
         dt = _step_size(model, stepper, A_T, target)
-        extra, rejected, failure, predicted = 0, 0, "", None
+        extra, extra_s, rejected, failure, predicted = 0, 0.0, 0, "", None
         while True:
             kappa = noisy_rates(tissue.growth_rate, model.law.noise, draw, dt)
             gstep = grow_tensor(geo.M, M0, geo.normal, geo.area, kappa, model.law, dt)
@@ -402,9 +402,9 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
                 break
             try:
                 last_dt = stepper.get("last_dt") or dt
-                new_rest, error, e, predicted = _heun(model, tissue, geo, M0, gstep, kappa, dt,
+                new_rest, error, pres, predicted = _heun(model, tissue, geo, M0, gstep, kappa, dt,
                                                       _secant(tissue.vertices, previous, dt / last_dt))
-                extra += e
+                extra, extra_s = extra + pres.evaluations, extra_s + pres.seconds
             except SimulationError as exc:
                 if model.max_error is None:
                     raise
@@ -420,6 +420,7 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         trow = tissue_row(tissue, geo, terms, result)
         trow["growth_error"] = np.array([error])
         trow["predictor_evaluations"] = np.array([extra])
+        trow["predictor_seconds"] = np.array([extra_s])
         trow["dt"] = np.array([float("nan") if done else dt])
         trow["rejected_steps"] = np.array([rejected])
         writer.add("tissue", trow)

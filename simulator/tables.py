@@ -105,7 +105,8 @@ def run_statistics(folders, benchmarks_dir) -> pd.DataFrame:
         wall = float(pd.read_csv(bench[0], sep="\t")["s"].iloc[0]) if bench else float("nan")
         rows.append({"run": f.name, "status": st.get("status", "?"), "steps": int(t["step"].iloc[-1]),
                      "final_area_total": float(t["area_total"].iloc[-1]), "wall_seconds": wall,
-                     "relax_seconds": float(t["seconds"].sum()), "evaluations": int(t["evaluations"].sum()),
+                     "relax_seconds": analysis.relax_seconds(t),
+                     "evaluations": analysis.relax_evaluations(t),
                      "evaluations_per_step": float(t["evaluations"].iloc[1:].mean()) if len(t) > 1 else float("nan"),
                      "worst_final_force": float(t["grad_norm"].max()), "message": st.get("message", "")})
     return pd.DataFrame(rows).sort_values("wall_seconds", ascending=False, na_position="last").reset_index(drop=True)

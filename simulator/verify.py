@@ -23,8 +23,8 @@ def _quantities(folder: Path) -> dict:
     fit = analysis.growth_ratio(s)
     return {"height": analysis.value_at_area(s, "height", target),
             "area_primordium": analysis.value_at_area(s, "area_primordium", target),
-            "r_g": fit["r_g"], "seconds": float(t["seconds"].sum()),
-            "evaluations": int(t["evaluations"].sum() + t.get("predictor_evaluations", 0 * t["step"]).sum()),
+            "r_g": fit["r_g"], "seconds": analysis.relax_seconds(t),
+            "evaluations": analysis.relax_evaluations(t),
             "steps": int(t["step"].iloc[-1]), "status": status,
             "dt": float(scene["growth"]["dt"]), "integrator": scene["growth"]["integrator"],
             "gtol": float(scene["relax"]["gtol"])}
@@ -96,7 +96,7 @@ def stability(folders: dict[str, Path]) -> pd.DataFrame:
                      # without a control patch or a Heun step)
                      "nan_written": bool(t[["area_total", "volume", "height", "energy_total"]].isna().any().any()
                                          or num[geo_cols].isna().any().any()),
-                     "min_wall": float(t["min_wall"].min()), "seconds": float(t["seconds"].sum())})
+                     "min_wall": float(t["min_wall"].min()), "seconds": analysis.relax_seconds(t)})
     return pd.DataFrame(rows)
 
 

@@ -78,5 +78,5 @@ def test_second_run_on_a_busy_folder_exits_3_and_the_first_completes(tmp_path):
         a = pd.read_parquet(out / f"{name}.parquet")
         b = pd.read_parquet(ref / f"{name}.parquet")
         if name == "tissue":
-            a, b = a.drop(columns=["seconds"]), b.drop(columns=["seconds"])
+            a, b = a.drop(columns=["seconds", "predictor_seconds"]), b.drop(columns=["seconds", "predictor_seconds"])
         pd.testing.assert_frame_equal(a, b)

@@ -91,5 +91,5 @@ def test_run_on_a_full_disk_fails_clearly_and_resumes(small_disk, tmp_path):
     for name in ("tissue", "cells", "vertices", "faces"):
         a, b = pd.read_parquet(out / f"{name}.parquet"), pd.read_parquet(ref / f"{name}.parquet")
         if name == "tissue":
-            a, b = a.drop(columns=["seconds"]), b.drop(columns=["seconds"])
+            a, b = a.drop(columns=["seconds", "predictor_seconds"]), b.drop(columns=["seconds", "predictor_seconds"])
         pd.testing.assert_frame_equal(a, b)

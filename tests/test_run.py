@@ -20,7 +20,7 @@ SMALL = {"lattice": {"rings": 3}, "primordium": {"axial": [0, 1]}, "stop": {"are
 
 
 def _tables(folder):
-    t = pd.read_parquet(folder / "tissue.parquet").drop(columns=["seconds"])
+    t = pd.read_parquet(folder / "tissue.parquet").drop(columns=["seconds", "predictor_seconds"])
     c = pd.read_parquet(folder / "cells.parquet")
     v = pd.read_parquet(folder / "vertices.parquet")
     return t, c, v
@@ -177,3 +177,13 @@ def test_relaxation_starts_from_the_lowest_energy_guess(dome4, relaxed_dome4):
     assert _best_start(model, dome4.topology, rest, [far, relaxed_dome4[:-1], None]) is far   # wrong shape: skipped
     np.testing.assert_allclose(_secant(far, relaxed_dome4, 0.5), far + 0.5 * (far - relaxed_dome4))
     assert _secant(far, None, 1.0) is None and _secant(far, far[:-1], 1.0) is None
+
+
+def test_heun_predictor_work_is_recorded(tmp_path):
+    from simulator import analysis
+
+    out = simulate(validate({**SMALL, "stop": {"area_total": None, "max_steps": 3}}), tmp_path / "r")
+    t = pd.read_parquet(out / "tissue.parquet")
+    assert (t["predictor_seconds"].iloc[:-1] > 0).all() and (t["predictor_evaluations"].iloc[:-1] > 0).all()
+    assert analysis.relax_seconds(t) == pytest.approx(t["seconds"].sum() + t["predictor_seconds"].sum())
+    assert analysis.relax_evaluations(t) == t["evaluations"].sum() + t["predictor_evaluations"].sum()

@@ -84,7 +84,7 @@ def main() -> int:
     cells_first = {d.name: pd.read_parquet(d / "cells.parquet") for d in RUNS.iterdir()}
     shutil.rmtree(RUNS)
     snakemake("all", "--forcerun", "simulate")   # the figures exist, so force the runs
-    identical = all(pd.read_parquet(RUNS / k / "tissue.parquet").drop(columns=["seconds"]).equals(v.drop(columns=["seconds"]))
+    identical = all(pd.read_parquet(RUNS / k / "tissue.parquet").drop(columns=["seconds", "predictor_seconds"]).equals(v.drop(columns=["seconds", "predictor_seconds"]))
                     and pd.read_parquet(RUNS / k / "cells.parquet").equals(cells_first[k]) for k, v in first.items())
     checks.append(("a second run with the same seeds gives identical tables", identical, f"{len(first)} runs"))
     t2b = pd.read_csv(ROOT / "results/tables/table_s2.csv")
