@@ -227,11 +227,18 @@ def subplex_vs_lbfgs(rings: int, sbplx_seconds: float, repeats: int = 5) -> dict
 # --------------------------------------------------------------------------------------
 # 2. Seconds per growth step (one child process per size)
 # --------------------------------------------------------------------------------------
-def growth_case(rings: int, axial, steps: int, calls: int = 200) -> dict:
-    """Run the default scene at one size for ``steps`` steps; runs inside a child process."""
+def growth_case(rings: int, axial, steps: int, calls: int = 200, integrator: str = "euler", dt: float = 1.0) -> dict:
+    """Run the default scene at one size for ``steps`` steps; runs inside a child process.
+
+    The size series uses Euler dt = 1 (one growth update per step, the authors' unit of a
+    step); ``integrator="heun", dt=8`` is the default scene's stepping, compared per unit of
+    growth time."""
     import pandas as pd
 
+    from simulator.analysis import relax_seconds
+
     scene = validate({"lattice": {"rings": rings}, "primordium": {"axial": list(axial)},
+                      "growth": {"integrator": integrator, "dt": dt},
                       "stop": {"area_total": None, "max_steps": steps}})
     with tempfile.TemporaryDirectory() as d:
         run = Path(d) / "run"
@@ -246,9 +253,15 @@ def growth_case(rings: int, axial, steps: int, calls: int = 200) -> dict:
     cost, cost_best = eval_cost(model.energy, tissue.vertices, tissue.topology, rest, calls, grad=True, batches=5)
     grown = df[df["step"] > 0]
     n = len(grown)
-    relax_s = grown["seconds"].to_numpy()
-    evals = grown["evaluations"].to_numpy()
+    # the predictor relaxation of step k is recorded on row k - 1 (the state it started from)
+    pred = df.get("predictor_seconds", 0 * df["seconds"]).shift(1, fill_value=0.0)[df["step"] > 0]
+    pred_e = df.get("predictor_evaluations", 0 * df["evaluations"]).shift(1, fill_value=0)[df["step"] > 0]
+    relax_s = grown["seconds"].to_numpy() + pred.to_numpy()
+    evals = grown["evaluations"].to_numpy() + pred_e.to_numpy()
+    grown_time = float(df["time"].iloc[-1])
     return {
+        "integrator": integrator, "dt": dt, "growth_time": grown_time,
+        "relax_seconds_per_time_unit": relax_seconds(df.iloc[1:]) / grown_time if grown_time else None,
         "rings": rings, "primordium": list(axial), "n_vertices": int(tissue.n_vertices),
         "n_cells": int(tissue.n_cells), "steps_asked": steps, "steps_done": n,
         "run_status": status["status"], "run_message": status.get("message", ""),
@@ -269,8 +282,9 @@ def growth_case(rings: int, axial, steps: int, calls: int = 200) -> dict:
     }
 
 
-def run_child(rings: int, axial, steps: int, timeout: float = 1200.0) -> dict:
-    arg = json.dumps({"rings": rings, "axial": list(axial), "steps": steps})
+def run_child(rings: int, axial, steps: int, timeout: float = 1200.0, integrator: str = "euler",
+              dt: float = 1.0) -> dict:
+    arg = json.dumps({"rings": rings, "axial": list(axial), "steps": steps, "integrator": integrator, "dt": dt})
     p = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--worker", arg],
                        capture_output=True, text=True, timeout=timeout, cwd=ROOT)
     lines = [l for l in p.stdout.splitlines() if l.startswith("RESULT ")]
@@ -375,7 +389,7 @@ def report(res: dict) -> str:
         f"to full convergence: {s['ratio_full_convergence']:.0f}x",
     ]
     g = res["growth"]
-    lines += ["", "2. Growth steps, default scene (coaxial rest frame, L-BFGS gtol 1e-5), area stop off",
+    lines += ["", "2. Growth steps, default scene at Euler dt = 1 (coaxial rest frame, L-BFGS gtol 1e-5), area stop off",
               "   L   N=6L^2  steps  relax s/step  (median)  wall s/step  evals/step  ms/eval  "
               "(best)  relax ms/eval  overhead ms/eval (NLopt alone)  step0 s  load after"]
     for r in g["rows"]:
@@ -398,6 +412,12 @@ def report(res: dict) -> str:
     if at10:
         lines.append(f"   targets: relax s/step at L=10 {at10['relax_seconds_per_step']:.4f} (wall {at10['wall_per_step']:.4f}) "
                      f"vs <= 0.1; exponent {g['fits']['relax_seconds_per_step'].get('b'):.3f} vs <= 1.2")
+    h = g.get("heun10")
+    if h and at10:
+        lines.append(f"   per unit of growth time at L=10: Euler dt=1 {at10['relax_seconds_per_time_unit']:.4f} s, "
+                     f"Heun dt={h['dt']:g} (the default) {h['relax_seconds_per_time_unit']:.4f} s "
+                     f"({at10['relax_seconds_per_time_unit'] / h['relax_seconds_per_time_unit']:.2f}x less), "
+                     f"{h['steps_done']} steps, {h['evaluations_per_step']:.0f} evals/step with the predictor")
     m = res["memory"]
     lines += ["", f"3. Peak memory (ru_maxrss of the child process) of the largest run, L={m['rings']}: "
                   f"{m['peak_mib']:.0f} MiB",
@@ -421,7 +441,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.worker:
         w = json.loads(args.worker)
-        print("RESULT " + json.dumps(growth_case(w["rings"], w["axial"], w["steps"])), flush=True)
+        print("RESULT " + json.dumps(growth_case(w["rings"], w["axial"], w["steps"], integrator=w["integrator"],
+                                                 dt=w["dt"])), flush=True)
         return 0
 
     import nlopt
@@ -440,6 +461,8 @@ def main(argv=None) -> int:
     for L in sizes:
         print(f"2/3 growth L={L} ...", file=sys.stderr, flush=True)
         rows.append(run_child(L, SIZES[L], 12 if L <= 20 else 6))
+    print("2/3 growth L=10, default Heun dt = 8 ...", file=sys.stderr, flush=True)
+    heun10 = run_child(10, SIZES[10], 8, integrator="heun", dt=8.0)
     fits = {}
     big = [r for r in rows if r["rings"] >= 10 and r["relax_seconds_per_step"]]
     if len(big) >= 2:
@@ -451,7 +474,7 @@ def main(argv=None) -> int:
     allr = [r for r in rows if r["relax_seconds_per_step"]]
     if len(allr) >= 2:
         fits["relax_seconds_per_step (with L=5)"] = fit_exponent(allr, "relax_seconds_per_step")
-    res = {"environment": env, "subplex_vs_lbfgs": s, "growth": {"rows": rows, "fits": fits},
+    res = {"environment": env, "subplex_vs_lbfgs": s, "growth": {"rows": rows, "fits": fits, "heun10": heun10},
            "memory": {"rings": rows[-1]["rings"], "peak_mib": rows[-1]["children_maxrss_mib"]}}
     res["lean"] = lean_scenes()
     res["load_end"] = load()

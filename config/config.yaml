@@ -62,6 +62,14 @@ verification:             # `snakemake verify` (part of `all`): numerics, not ph
   gtol: [1.0e-3, 1.0e-4, 1.0e-5]   # at Euler dt = 1 and at the default Heun stepping
   tight_gtol: 1.0e-6
   quasi_static_steps: 6   # saved steps of the paper's reference run re-relaxed at tight_gtol
+  paper_size:             # the time step at the paper's tissue: `base` above (L = 10) plus these keys
+    base:
+      growth: {kappa_f: 0.5, kappa_s: 0.1, eta: 8.0, noise: 0.0}
+      stop: {area_total: 851.0}
+      output: {vertices_every: 50}
+    euler_dt: [1.0, 0.5]
+    heun_dt: [8.0, 4.0, 2.0]
+    areas: [800.0, 850.0]
   stability_base:         # the stiff and extreme cases run on this small dome
     lattice: {rings: 5}
     primordium: {axial: [-1, 2]}

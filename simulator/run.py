@@ -202,7 +202,8 @@ def _heun(model: Model, tissue: Tissue, geo, M0, g1, kappa, dt, guess=None):
     """Second-order (Heun) growth update: relax at the Euler prediction, average the rates.
 
     Returns the new rest tensors (in the cells' current planes), the local error estimate
-    ``dt/2 max_c |G2 - G1| / |M0|``, the predictor's relaxation result and the
+    ``dt/2 max_c |G2 - G1| / |M0|`` with the cell where it is largest, the predictor's
+    relaxation result and the
     predicted relaxed vertices (a good start for the corrector's relaxation).
     """
     pred = tissue.with_(rest_tensor=g1.rest_tensor, rest_normal=geo.normal)
@@ -227,8 +228,9 @@ def _heun(model: Model, tissue: Tissue, geo, M0, g1, kappa, dt, guess=None):
         G2 = R @ g2.rate @ R.transpose(0, 2, 1)
     rate = 0.5 * (g1.rate + G2)
     norm = np.sqrt(np.einsum("cij,cij->c", M0, M0))
-    err = 0.5 * dt * float(np.max(np.sqrt(np.einsum("cij,cij->c", G2 - g1.rate, G2 - g1.rate)) / norm))
-    return M0 + dt * rate, err, res, res.vertices
+    per_cell = 0.5 * dt * np.sqrt(np.einsum("cij,cij->c", G2 - g1.rate, G2 - g1.rate)) / norm
+    worst = int(np.argmax(per_cell))
+    return M0 + dt * rate, (float(per_cell[worst]), worst), res, res.vertices
 
 
 MAX_HALVINGS = 64   # a Heun step is rejected at most down to growth.dt / MAX_HALVINGS
@@ -393,7 +395,7 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         A_T = float(geo.area.sum())
         done = (target is not None and A_T >= target) or tissue.step >= stop["max_steps"]
         dt = _step_size(model, stepper, A_T, target)
-        extra, extra_s, rejected, failure, predicted = 0, 0.0, 0, "", None
+        extra, extra_s, rejected, failure, predicted, stop_message = 0, 0.0, 0, "", None, ""
         while True:
             kappa = noisy_rates(tissue.growth_rate, model.law.noise, draw, dt)
             gstep = grow_tensor(geo.M, M0, geo.normal, geo.area, kappa, model.law, dt)
@@ -402,20 +404,21 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
                 break
             try:
                 last_dt = stepper.get("last_dt") or dt
-                new_rest, error, pres, predicted = _heun(model, tissue, geo, M0, gstep, kappa, dt,
-                                                      _secant(tissue.vertices, previous, dt / last_dt))
+                new_rest, (error, error_cell), pres, predicted = _heun(
+                    model, tissue, geo, M0, gstep, kappa, dt, _secant(tissue.vertices, previous, dt / last_dt))
                 extra, extra_s = extra + pres.evaluations, extra_s + pres.seconds
             except SimulationError as exc:
-                if model.max_error is None:
-                    raise
                 error, failure = float("inf"), str(exc)
+                if model.max_error is None:
+                    stop_message = failure   # the predictor's relaxation failed: stop here
+                    break
             if model.max_error is None or error <= model.max_error:
                 break
             if dt / 2 < model.dt / MAX_HALVINGS:
-                cause = failure if error == float("inf") else f"its error estimate {error:.3g}"
-                raise SimulationError(f"step {tissue.step + 1}: the Heun step was rejected down to dt = {dt:.3g} "
-                                      f"(growth.dt / {MAX_HALVINGS}): {cause} (growth.max_error = "
-                                      f"{model.max_error:g})")
+                cause = failure if error == float("inf") else f"its error estimate {error:.3g} at cell {error_cell}"
+                stop_message = (f"step {tissue.step + 1}: the Heun step was rejected down to dt = {dt:.3g} "
+                                f"(growth.dt / {MAX_HALVINGS}): {cause} (growth.max_error = {model.max_error:g})")
+                break
             dt, rejected = dt / 2, rejected + 1
         trow = tissue_row(tissue, geo, terms, result)
         trow["growth_error"] = np.array([error])
@@ -425,8 +428,12 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         trow["rejected_steps"] = np.array([rejected])
         writer.add("tissue", trow)
         writer.add("cells", measure.cell_rows(tissue, geo, M0, gstep))
-        if done or tissue.step % every == 0:
+        if done or stop_message or tissue.step % every == 0:
             _record_shape(writer, tissue)
+        if stop_message:
+            # no admissible growth step from this state: publish the steps so far, then stop
+            writer.flush(tissue.step)
+            raise SimulationError(stop_message)
         if bar is not None:
             bar.update(1)
             bar.set_postfix_str(f"A_T={A_T:.1f} h={float(trow['height'][0]):.3f} "

@@ -39,8 +39,13 @@ def work_precision(folders: dict[str, Path]) -> pd.DataFrame:
     extrapolation of the two finest Euler runs (first order: ``2 Q(dt/2) - Q(dt)``), so that a
     tolerance series flattens at the time-step error of its stepping.
     """
-    rows = [dict(case=k, **_quantities(Path(v))) for k, v in folders.items()]
-    d = pd.DataFrame(rows)
+    return errors_against_reference(pd.DataFrame([dict(case=k, **_quantities(Path(v))) for k, v in folders.items()]))
+
+
+def errors_against_reference(d: pd.DataFrame) -> pd.DataFrame:
+    """Knob of each case (from its name) and the relative error of h, A_p and r_g against the
+    Richardson extrapolation of the two finest Euler runs (see :func:`work_precision`)."""
+    d = d.copy()
     d["knob"] = d["case"].str.extract(r"^(euler_dt|heun_dt|gtol_euler|gtol_heun)", expand=False)
     d["knob"] = d["knob"].replace({"euler_dt": "dt_euler", "heun_dt": "dt_heun"})
     if d["knob"].isna().any():
@@ -49,8 +54,9 @@ def work_precision(folders: dict[str, Path]) -> pd.DataFrame:
     eu = d[d["knob"] == "dt_euler"].sort_values("dt")
     if len(eu) < 2:
         raise ValueError("the work-precision study needs at least two Euler time steps (verification.dt)")
+    ratio = eu["dt"].iloc[1] / eu["dt"].iloc[0]
     for q in qs:
-        ref = 2 * eu[q].iloc[0] - eu[q].iloc[1]
+        ref = eu[q].iloc[0] + (eu[q].iloc[0] - eu[q].iloc[1]) / (ratio - 1)
         d[f"{q}_ref"] = ref
         d[f"{q}_error"] = np.abs(d[q] - ref) / abs(ref)
     return d
@@ -62,15 +68,17 @@ def cheapest_within(d: pd.DataFrame, q: str = "height", tolerance: float = 0.01)
     return ok.sort_values("seconds").iloc[0] if len(ok) else pd.Series(dtype=object)
 
 
-def observed_order(d: pd.DataFrame, knob: str, q: str = "height") -> float:
-    """Slope of log(error) against log(dt) over the runs of one knob (finest excluded when
-    it defines the reference)."""
+def observed_order(d: pd.DataFrame, knob: str, q: str = "height", floor: float = 1e-4) -> float:
+    """Slope of log(error) against log(dt) over the runs of one knob.
+
+    For Euler the two finest runs are left out (they define the reference); for the others
+    runs with an error under ``floor`` are, as the relaxation's own scatter at the tight
+    tolerance is of that size (measured: 1e-4 in h on the verification scene).
+    """
     s = d[(d["knob"] == knob) & (d[f"{q}_error"] > 0)].sort_values("dt")
     if knob == "dt_euler":
         s = s.iloc[2:] if len(s) > 3 else s.iloc[1:]
     else:
-        # steps whose error is within 10x of the Euler reference's own error are at its floor
-        floor = 10 * float(d[d["knob"] == "dt_euler"].sort_values("dt")[f"{q}_error"].iloc[0])
         s = s[s[f"{q}_error"] > floor]
     if len(s) < 2:
         return float("nan")
@@ -163,3 +171,42 @@ def quasi_static(run_folder: Path, n_steps: int, gtol: float) -> pd.DataFrame:
                      "height_change": h1 - h_rec, "max_force": g0, "max_force_tight": res.grad_norm,
                      "max_vertex_move": float(np.abs(res.vertices - X).max()), "converged": res.converged})
     return pd.DataFrame(rows)
+
+
+def paper_size(folders: dict[str, Path], areas) -> pd.DataFrame:
+    """Time-step error at the paper's tissue (L = 10): is the verification scene's verdict
+    the paper's too?
+
+    One row per run and tissue area: h there, and its relative error against two
+    extrapolations, Richardson of the two finest Euler runs (first order; ``2 Q(dt/2) - Q(dt)``
+    for halved steps) and of the two finest Heun runs (second order;
+    ``Q(dt/2) + (Q(dt/2) - Q(dt)) / 3``).
+    """
+    rows = []
+    for case, f in folders.items():
+        f = Path(f)
+        t = pd.read_parquet(f / "tissue.parquet")
+        s = analysis.run_summary(t, pd.read_parquet(f / "cells.parquet"))
+        scene = json.loads(json.loads((f / "run.json").read_text())["scene"])
+        for a in areas:
+            rows.append({"case": case, "integrator": scene["growth"]["integrator"],
+                         "dt": float(scene["growth"]["dt"]), "seconds": analysis.relax_seconds(t),
+                         "area_total": float(a), "height": analysis.value_at_area(s, "height", float(a))})
+    return extrapolate_time_step(pd.DataFrame(rows))
+
+
+def extrapolate_time_step(d: pd.DataFrame) -> pd.DataFrame:
+    """Add ``height_ref_<integrator>`` (Richardson extrapolation of the two finest steps of
+    each integrator, per ``area_total``) and each row's relative error against both."""
+    d = d.copy()
+    for integrator, order in (("euler", 1), ("heun", 2)):
+        sub = d[d["integrator"] == integrator]
+        dts = sorted(sub["dt"].unique())
+        if len(dts) < 2:
+            raise ValueError(f"verification.paper_size needs two {integrator} time steps, got {dts}")
+        q1 = sub[sub["dt"] == dts[0]].set_index("area_total")["height"]
+        q2 = sub[sub["dt"] == dts[1]].set_index("area_total")["height"]
+        ref = q1 + (q1 - q2) / ((dts[1] / dts[0]) ** order - 1)
+        d[f"height_ref_{integrator}"] = d["area_total"].map(ref)
+        d[f"error_vs_{integrator}_ref"] = (d["height"] - d[f"height_ref_{integrator}"]).abs() / d[f"height_ref_{integrator}"]
+    return d

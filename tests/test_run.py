@@ -111,11 +111,19 @@ def test_heun_rejects_large_steps_and_lands_on_the_area_target(tmp_path):
     assert ratio[-2] < 1.3 <= ratio[-1] < 1.3 + 0.1 * (ratio[-2] - ratio[-3]) + 1e-3
 
 
-def test_heun_step_rejected_to_its_floor_stops_naming_the_step(tmp_path):
+def test_heun_step_rejected_to_its_floor_stops_naming_the_step_and_the_cell(tmp_path):
     data = {**SMALL, "growth": {"kappa_f": 50.0, "eta": 0.0, "max_error": 1e-6}}
     with pytest.raises(SimulationError, match=r"step 1: the Heun step was rejected down to dt = 0\.125 "
-                                              r"\(growth.dt / 64\).*growth.max_error = 1e-06"):
+                                              r"\(growth.dt / 64\): its error estimate \S+ at cell \d+ "
+                                              r"\(growth.max_error = 1e-06\)"):
         simulate(validate(data), tmp_path / "r")
+    # with keep_partial the relaxed step 0 is published and the run is marked stopped
+    out = simulate(validate(data), tmp_path / "p", keep_partial=True)
+    st = json.loads((out / "run.json").read_text())
+    assert st["status"] == "stopped" and st["message"].startswith("step 1: the Heun step was rejected")
+    t = pd.read_parquet(out / "tissue.parquet")
+    assert t["step"].tolist() == [0] and 1e-6 < t["growth_error"].iloc[0] < np.inf   # the last rejected estimate
+    assert (out / "vertices.parquet").exists()
 
 
 def _cli(*args):

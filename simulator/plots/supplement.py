@@ -539,3 +539,22 @@ def stability_figure(d: pd.DataFrame):
     ax.set_xlim(0, d["steps"].max() * 1.9 + 1)
     ax.invert_yaxis()
     return fig
+
+
+def paper_size_figure(d: pd.DataFrame):
+    """h at each tissue area against dt at L = 10, Euler and Heun, with both extrapolations."""
+    areas = sorted(d["area_total"].unique())
+    fig, axes = plt.subplots(1, len(areas), figsize=(3.2 * len(areas), 2.8), squeeze=False)
+    for ax, a in zip(axes[0], areas):
+        s = d[d["area_total"] == a]
+        for integrator, st in (("euler", "o-"), ("heun", "s-")):
+            r = s[s["integrator"] == integrator].sort_values("dt")
+            ax.semilogx(r["dt"], r["height"], st, ms=4, label=integrator.capitalize())
+            ax.axhline(float(r[f"height_ref_{integrator}"].iloc[0]), lw=0.7, ls="--",
+                       color=ax.lines[-1].get_color(), label=f"{integrator.capitalize()} extrapolation")
+        ax.set_xlabel("time step dt")
+        ax.set_ylabel(f"$h$ at $A_T$ = {a:g}")
+        ax.set_title(f"L = 10, $A_T$ = {a:g}", fontsize=8)
+    axes[0][0].legend(fontsize=6)
+    fig.tight_layout()
+    return fig

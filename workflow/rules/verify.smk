@@ -13,7 +13,16 @@ for _g in V["gtol"]:       # at the authors' stepping and at the base scene's (t
     VERIFY[f"gtol_euler{_g:g}"] = merge_dicts(V["base"], {"growth": _EULER, "relax": {"gtol": _g}})
     VERIFY[f"gtol_heun{_g:g}"] = merge_dicts(V["base"], {"relax": {"gtol": _g}})
 STABILITY = {name: merge_dicts(V["stability_base"], over) for name, over in V["stability"].items()}
-for _name, _sc in {**VERIFY, **STABILITY}.items():
+# the time step at the paper's tissue (config base: L = 10), to check the small scene's verdict
+PAPER_SIZE = {}
+_ps = V.get("paper_size")
+if _ps:
+    for _integrator in ("euler", "heun"):
+        for _dt in _ps[f"{_integrator}_dt"]:
+            PAPER_SIZE[f"paper_{_integrator}_dt{_dt:g}"] = merge_dicts(
+                merge_dicts(config["base"], _ps["base"]),
+                {"growth": {"integrator": _integrator, "dt": _dt, "max_error": None}})
+for _name, _sc in {**VERIFY, **STABILITY, **PAPER_SIZE}.items():
     _sc["name"] = f"verify-{_name}"
     _sc.setdefault("seed", config["seed"])
 
@@ -29,7 +38,7 @@ rule verify_run:
         vertices="results/verification/runs/{case}/vertices.parquet",
         faces="results/verification/runs/{case}/faces.parquet",
     params:
-        scene=lambda w: {**VERIFY, **STABILITY}[w.case],
+        scene=lambda w: {**VERIFY, **STABILITY, **PAPER_SIZE}[w.case],
     log:
         "logs/verify/{case}.log",
     benchmark:
@@ -104,8 +113,29 @@ rule verify_quasistatic:
         "../scripts/verify_quasistatic.py"
 
 
+rule verify_paper_size:
+    input:
+        runs=expand("results/verification/runs/{case}/tissue.parquet", case=PAPER_SIZE),
+        cells=expand("results/verification/runs/{case}/cells.parquet", case=PAPER_SIZE),
+    output:
+        csv="results/verification/paper_size.csv",
+        png=report("results/verification/paper_size.png", caption="../report/verify_paper_size.rst",
+                   category="Verification"),
+        pdf="results/verification/paper_size.pdf",
+    params:
+        cases=list(PAPER_SIZE),
+        areas=(_ps or {}).get("areas", []),
+    log:
+        "logs/verify/paper_size.log",
+    conda:
+        "../envs/simulator.yaml"
+    script:
+        "../scripts/verify_paper_size.py"
+
+
 rule verify:
     input:
         rules.verify_workprecision.output,
         rules.verify_stability.output,
         rules.verify_quasistatic.output,
+        rules.verify_paper_size.output if PAPER_SIZE else [],

@@ -99,3 +99,12 @@ properties:
       quasi_static_steps: {type: integer, minimum: 1}
       stability_base: {type: object}
       stability: {type: object, additionalProperties: {type: object}}
+      paper_size:
+        type: object
+        additionalProperties: false
+        required: [base, euler_dt, heun_dt, areas]
+        properties:
+          base: {type: object}
+          euler_dt: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2}
+          heun_dt: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2}
+          areas: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1}
