@@ -62,10 +62,27 @@ def errors_against_reference(d: pd.DataFrame) -> pd.DataFrame:
     return d
 
 
-def cheapest_within(d: pd.DataFrame, q: str = "height", tolerance: float = 0.01) -> pd.Series:
-    """The fastest run whose error in ``q`` is within ``tolerance`` (relative)."""
-    ok = d[d[f"{q}_error"] <= tolerance]
-    return ok.sort_values("seconds").iloc[0] if len(ok) else pd.Series(dtype=object)
+def cheapest_within(d: pd.DataFrame, q: str = "height", tolerance: float = 0.01, margin: float = 0.5) -> pd.Series:
+    """The fastest case whose error in ``q`` is within ``tolerance`` robustly.
+
+    Robustly: the total error is within ``tolerance`` and so is, within ``margin x tolerance``,
+    each of its two parts -- the time-step error of its stepping (the fixed-step run with the
+    same integrator and dt at the tight tolerance) and its relaxation tolerance's own effect
+    (against that run). A setting within tolerance only because a time-step error and a
+    tolerance error of opposite signs cancel does not qualify. Empty if none does.
+    """
+    steps = d[d["knob"].isin(["dt_euler", "dt_heun"])]
+    ok = []
+    for _, r in d.iterrows():
+        same = steps[(steps["integrator"] == r["integrator"]) & np.isclose(steps["dt"], r["dt"])]
+        if not len(same):
+            continue
+        tight = same.iloc[0]
+        dt_part = float(tight[f"{q}_error"])
+        tol_part = abs(float(r[q]) - float(tight[q])) / abs(float(r[f"{q}_ref"]))
+        if r[f"{q}_error"] <= tolerance and max(dt_part, tol_part) <= margin * tolerance:
+            ok.append(r)
+    return pd.DataFrame(ok).sort_values("seconds").iloc[0] if ok else pd.Series(dtype=object)
 
 
 def observed_order(d: pd.DataFrame, knob: str, q: str = "height", floor: float = 1e-4) -> float:

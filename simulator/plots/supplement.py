@@ -9,6 +9,7 @@ steps) is not extrapolated and is named on the panel.
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
+from matplotlib.ticker import NullLocator
 import numpy as np
 import pandas as pd
 
@@ -510,7 +511,13 @@ def work_precision_figure(d: pd.DataFrame):
               "gtol_euler": ("^--", "Euler dt=1, gtol"), "gtol_heun": ("v--", "Heun (default), gtol")}
     for ax, q, lab in zip(axes, ["height", "area_primordium", "r_g"], ["$h$", "$A_p$", "$r_g$"]):
         for knob, (st, name) in styles.items():
-            s = d[(d["knob"] == knob) & (d[f"{q}_error"] > 0)].sort_values("seconds")
+            s = d[(d["knob"] == knob) & (d[f"{q}_error"] > 0)]
+            if knob.startswith("gtol") and len(s):
+                # the series ends at its own stepping relaxed at the tight tolerance
+                tight = d[d["knob"].isin(["dt_euler", "dt_heun"]) & (d["integrator"] == s["integrator"].iloc[0])
+                          & np.isclose(d["dt"], s["dt"].iloc[0])]
+                s = pd.concat([s, tight])
+            s = s.sort_values("seconds")
             if len(s):
                 ax.loglog(s["seconds"], s[f"{q}_error"], st, ms=4, label=name)
                 for _, r in s.iterrows():
@@ -552,6 +559,9 @@ def paper_size_figure(d: pd.DataFrame):
             ax.semilogx(r["dt"], r["height"], st, ms=4, label=integrator.capitalize())
             ax.axhline(float(r[f"height_ref_{integrator}"].iloc[0]), lw=0.7, ls="--",
                        color=ax.lines[-1].get_color(), label=f"{integrator.capitalize()} extrapolation")
+        dts = sorted(s["dt"].unique())
+        ax.set_xticks(dts, [f"{v:g}" for v in dts])
+        ax.xaxis.set_minor_locator(NullLocator())
         ax.set_xlabel("time step dt")
         ax.set_ylabel(f"$h$ at $A_T$ = {a:g}")
         ax.set_title(f"L = 10, $A_T$ = {a:g}", fontsize=8)
