@@ -27,6 +27,9 @@ import pyarrow.parquet as pq
 
 from . import __version__
 
+# Columns of tissue.parquet that hold wall times: the only ones two runs of one scene differ in.
+TIMING_COLUMNS = ["seconds", "predictor_seconds"]
+
 TABLES = ("tissue", "cells", "vertices", "faces")
 
 

@@ -12,6 +12,7 @@ import pandas as pd
 
 from simulator.run import simulate
 from simulator.scene import validate
+from simulator.io import TIMING_COLUMNS
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = {"lattice": {"rings": 3}, "primordium": {"axial": [0, 1]}, "growth": {"integrator": "euler", "dt": 1.0},
@@ -78,5 +79,5 @@ def test_second_run_on_a_busy_folder_exits_3_and_the_first_completes(tmp_path):
         a = pd.read_parquet(out / f"{name}.parquet")
         b = pd.read_parquet(ref / f"{name}.parquet")
         if name == "tissue":
-            a, b = a.drop(columns=["seconds", "predictor_seconds"]), b.drop(columns=["seconds", "predictor_seconds"])
+            a, b = a.drop(columns=TIMING_COLUMNS), b.drop(columns=TIMING_COLUMNS)
         pd.testing.assert_frame_equal(a, b)

@@ -20,6 +20,7 @@ import pytest
 from simulator import io
 from simulator.run import simulate
 from simulator.scene import validate
+from simulator.io import TIMING_COLUMNS
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = {"lattice": {"rings": 3}, "primordium": {"axial": [0, 1]},
@@ -91,5 +92,5 @@ def test_run_on_a_full_disk_fails_clearly_and_resumes(small_disk, tmp_path):
     for name in ("tissue", "cells", "vertices", "faces"):
         a, b = pd.read_parquet(out / f"{name}.parquet"), pd.read_parquet(ref / f"{name}.parquet")
         if name == "tissue":
-            a, b = a.drop(columns=["seconds", "predictor_seconds"]), b.drop(columns=["seconds", "predictor_seconds"])
+            a, b = a.drop(columns=TIMING_COLUMNS), b.drop(columns=TIMING_COLUMNS)
         pd.testing.assert_frame_equal(a, b)

@@ -13,6 +13,7 @@ import pytest
 
 from simulator.run import SimulationError, simulate
 from simulator.scene import validate
+from simulator.io import TIMING_COLUMNS
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = {"lattice": {"rings": 3}, "primordium": {"axial": [0, 1]}, "stop": {"area_total": None, "max_steps": 8},
@@ -20,7 +21,7 @@ SMALL = {"lattice": {"rings": 3}, "primordium": {"axial": [0, 1]}, "stop": {"are
 
 
 def _tables(folder):
-    t = pd.read_parquet(folder / "tissue.parquet").drop(columns=["seconds", "predictor_seconds"])
+    t = pd.read_parquet(folder / "tissue.parquet").drop(columns=TIMING_COLUMNS)
     c = pd.read_parquet(folder / "cells.parquet")
     v = pd.read_parquet(folder / "vertices.parquet")
     return t, c, v

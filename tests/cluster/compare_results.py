@@ -14,7 +14,8 @@ from pathlib import Path
 
 import pandas as pd
 
-TIMING = ["seconds"]  # wall time per step: the only column that differs between two runs
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+from simulator.io import TIMING_COLUMNS as TIMING  # noqa: E402  wall times: the only columns that differ
 
 
 def line(ok: bool, name: str, detail: str = "") -> bool:

@@ -21,6 +21,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+from simulator.io import TIMING_COLUMNS  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[2]
 REF = ROOT / "tests/data/ci_reference"
 RUNS = ROOT / "results/runs/ci"
@@ -84,7 +87,7 @@ def main() -> int:
     cells_first = {d.name: pd.read_parquet(d / "cells.parquet") for d in RUNS.iterdir()}
     shutil.rmtree(RUNS)
     snakemake("all", "--forcerun", "simulate")   # the figures exist, so force the runs
-    identical = all(pd.read_parquet(RUNS / k / "tissue.parquet").drop(columns=["seconds", "predictor_seconds"]).equals(v.drop(columns=["seconds", "predictor_seconds"]))
+    identical = all(pd.read_parquet(RUNS / k / "tissue.parquet").drop(columns=TIMING_COLUMNS).equals(v.drop(columns=TIMING_COLUMNS))
                     and pd.read_parquet(RUNS / k / "cells.parquet").equals(cells_first[k]) for k, v in first.items())
     checks.append(("a second run with the same seeds gives identical tables", identical, f"{len(first)} runs"))
     t2b = pd.read_csv(ROOT / "results/tables/table_s2.csv")
