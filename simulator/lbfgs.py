@@ -26,13 +26,24 @@ MAX_BACKTRACKS = 40
 
 
 @njit(cache=True)
+def dot(a, b):
+    """Plain-loop dot product. NumPy's goes through BLAS, whose threads cost ~1 ms per call on
+    vectors of 10^4-10^5 entries on a loaded 2-core machine (27x the arithmetic) and whose
+    partial sums depend on the machine's core count."""
+    s = 0.0
+    for i in range(a.size):
+        s += a[i] * b[i]
+    return s
+
+
+@njit(cache=True)
 def _first_loop(g, S, Y, rho, order):
     q = g.copy()
     k = order.size
     alpha = np.empty(k)
     for j in range(k - 1, -1, -1):
         i = order[j]
-        a = rho[i] * np.dot(S[i], q)
+        a = rho[i] * dot(S[i], q)
         alpha[j] = a
         q -= a * Y[i]
     return q, alpha
@@ -42,7 +53,7 @@ def _first_loop(g, S, Y, rho, order):
 def _second_loop(r, alpha, S, Y, rho, order):
     for j in range(order.size):
         i = order[j]
-        b = rho[i] * np.dot(Y[i], r)
+        b = rho[i] * dot(Y[i], r)
         r += (alpha[j] - b) * S[i]
     return -r
 
@@ -65,8 +76,8 @@ class Memory:
         self.rho = np.zeros(self.size)
 
     def push(self, s: np.ndarray, y: np.ndarray) -> bool:
-        sy = float(s @ y)
-        if not sy > 1e-12 * float(y @ y) or self.size == 0:
+        sy = dot(s, y)
+        if not sy > 1e-12 * dot(y, y) or self.size == 0:
             return False   # no positive curvature along s: keep H positive definite
         self.S[self.head], self.Y[self.head], self.rho[self.head] = s, y, 1.0 / sy
         self.head = (self.head + 1) % self.size
@@ -86,9 +97,9 @@ class Memory:
         last = (self.head - 1) % self.size
         y = self.Y[last]
         if precondition is None:
-            r = q / (self.rho[last] * float(y @ y))
+            r = q / (self.rho[last] * dot(y, y))
         else:
-            r = precondition(q) / (self.rho[last] * float(y @ precondition(y)))
+            r = precondition(q) / (self.rho[last] * dot(y, precondition(y)))
         return _second_loop(r, alpha, self.S, self.Y, self.rho, order)
 
     def clear(self) -> None:
@@ -143,11 +154,11 @@ def minimize(fun, x0: np.ndarray, gtol: float, max_evaluations: int, max_seconds
         if time.perf_counter() - t0 > max_seconds:
             return Result(x, f, gmax, nit, nfev, "MAXTIME_REACHED")
         d = memory.direction(g, precondition)
-        slope = float(d @ g)
+        slope = dot(d, g)
         if not slope < 0:
             memory.clear()
             d = -g if precondition is None else -precondition(g)
-            slope = float(d @ g)
+            slope = dot(d, g)
         if memory.count == 0:
             # steepest descent: a first step that moves no coordinate by more than 1e-3
             step = min(1.0, 1e-3 / max(float(np.abs(d).max()), 1e-300))
@@ -162,7 +173,7 @@ def minimize(fun, x0: np.ndarray, gtol: float, max_evaluations: int, max_seconds
             if np.isnan(fn) or not np.all(np.isfinite(gn)):
                 return Result(x, f, gmax, nit, nfev, "NONFINITE")
             if fn <= f + C1 * step * slope or (
-                    fn <= f + slack and -0.9 * -slope <= float(gn @ d) <= (1 - 2 * C1) * -slope):
+                    fn <= f + slack and -0.9 * -slope <= dot(gn, d) <= (1 - 2 * C1) * -slope):
                 accepted = True
                 break
             step *= 0.5 if fn == np.inf else max(0.1, min(0.5, -0.5 * slope * step / (fn - f - slope * step)))

@@ -83,3 +83,10 @@ def test_exact_preconditioner_solves_a_quadratic_in_one_step():
     r = lbfgs.minimize(fun, np.zeros(len(b)), 1e-8, 100, 60.0, lbfgs.Memory(10, len(b)),
                        precondition=lambda v: Ainv @ v)
     assert r.status == "SUCCESS" and r.iterations <= 2
+
+
+def test_dot_matches_the_exact_sum():
+    rng = np.random.default_rng(5)
+    a, b = rng.normal(size=30001), rng.normal(size=30001)
+    assert lbfgs.dot(a, b) == pytest.approx(float(np.sum(a * b)), rel=1e-12)
+    assert lbfgs.dot(np.ones(4), np.arange(4.0)) == 6.0
