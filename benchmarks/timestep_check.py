@@ -39,25 +39,22 @@ def one(case):
     wall = time.perf_counter() - t
     T, C = pd.read_parquet(out / "tissue.parquet"), pd.read_parquet(out / "cells.parquet")
     S = analysis.run_summary(T, C)
-    return {"integrator": integrator, "dt": dt, "seconds": round(wall, 1),
-            **{f"h{a}": analysis.value_at_area(S, "height", float(a)) for a in (800, 850)}}
+    return [{"case": f"{integrator}_dt{dt:g}", "integrator": integrator, "dt": dt, "seconds": round(wall, 1),
+             "area_total": a, "height": analysis.value_at_area(S, "height", a)} for a in (800.0, 850.0)]
 
 
 def main():
+    import pandas as pd
+
+    from simulator.verify import extrapolate_time_step
+
     ap = argparse.ArgumentParser()
     ap.add_argument("--jobs", type=int, default=2)
     args = ap.parse_args()
     with ProcessPoolExecutor(args.jobs) as ex:
-        rows = list(ex.map(one, CASES))
-    by = {(r["integrator"], r["dt"]): r for r in rows}
-    for a in (800, 850):
-        k = f"h{a}"
-        ref_e = 2 * by["euler", 0.5][k] - by["euler", 1.0][k]
-        ref_h = by["heun", 2.0][k] + (by["heun", 2.0][k] - by["heun", 4.0][k]) / 3
-        for r in rows:
-            r[f"err{a}_vs_euler_richardson"] = abs(r[k] - ref_e) / ref_e
-            r[f"err{a}_vs_heun_richardson"] = abs(r[k] - ref_h) / ref_h
-    for r in rows:
+        rows = [r for rs in ex.map(one, CASES) for r in rs]
+    d = extrapolate_time_step(pd.DataFrame(rows))   # the same arithmetic as `snakemake verify`
+    for r in d.to_dict("records"):
         print(json.dumps(r))
 
 
