@@ -14,6 +14,12 @@ Two choices the paper leaves open are selectable:
   ``"deformation"`` uses ``Delta = M - M0`` (the paper's equation).
 * ``stress``: ``"authors"`` uses ``sigma = mu A (M - M0)/tr M0`` (their code), ``"paper"``
   uses ``sigma = 2 mu (M - M0)/tr M0 + lambda tr(.) I`` (the main text).
+* ``feedback_exempt``: ``"none"`` applies the feedback to every cell (the authors' public
+  driver), ``"fixed_base"`` exempts the cells that touch a fixed base vertex (the authors'
+  engine switch, overridden in their driver): those cells grow by the plain Lockhart law.
+  ``"fixed_base_2"`` also exempts the next ring of cells.
+* ``noise_model``: ``"paper"`` draws ``kappa (1 + gamma)`` (the supplement), ``"authors"``
+  draws ``U(max(0, kappa - w), kappa + w)`` with ``w = 0.25`` at dt = 1, as their driver does.
 """
 from __future__ import annotations
 
@@ -30,6 +36,36 @@ class GrowthLaw:
     stress: str = "authors"
     mu: float = 1.0
     lam: float = 0.0
+    feedback_exempt: str = "none"
+    noise_model: str = "paper"
+
+
+EXEMPT_RINGS = {"none": 0, "fixed_base": 1, "fixed_base_2": 2}
+AUTHORS_NOISE_WIDTH = 0.25   # half-width of the authors' driver's uniform rate draw at dt = 1
+
+
+def feedback_exempt_cells(topo, fixed: np.ndarray, mode: str) -> np.ndarray:
+    """Cells exempt from the stress feedback (boolean, per cell).
+
+    Parameters
+    ----------
+    topo : Topology
+        Cell polygons (``fan_cell``, ``fan_a`` are used).
+    fixed : ndarray of bool (n_vertices,)
+        The fixed base vertices.
+    mode : {"none", "fixed_base", "fixed_base_2"}
+        ``fixed_base``: cells with a fixed vertex; ``fixed_base_2``: those and every cell that
+        shares a vertex with one of them.
+    """
+    if mode not in EXEMPT_RINGS:
+        raise ValueError(f"growth.feedback_exempt must be one of {sorted(EXEMPT_RINGS)}; got {mode!r}")
+    exempt = np.zeros(topo.n_cells, dtype=bool)
+    touched = np.asarray(fixed, dtype=bool).copy()
+    for _ in range(EXEMPT_RINGS[mode]):   # rings, not cells: at most two passes
+        exempt[topo.fan_cell[touched[topo.fan_a]]] = True
+        touched = np.zeros_like(touched)
+        touched[topo.fan_a[exempt[topo.fan_cell]]] = True
+    return exempt
 
 
 @dataclass(frozen=True)
@@ -59,11 +95,21 @@ def noise_draw(n_cells: int, noise: float, rng: np.random.Generator) -> np.ndarr
     return None if noise == 0 else rng.uniform(-1.0, 1.0, size=n_cells)
 
 
-def noisy_rates(kappa: np.ndarray, noise: float, draw: np.ndarray | None, dt: float = 1.0) -> np.ndarray:
-    """``kappa (1 + gamma)``, ``gamma = draw * noise / sqrt(dt)`` (amplitude capped at 1 so
-    that no rate turns negative)."""
+def noisy_rates(kappa: np.ndarray, noise: float, draw: np.ndarray | None, dt: float = 1.0,
+                model: str = "paper") -> np.ndarray:
+    """Per-cell rates of one step from a uniform draw in [-1, 1].
+
+    ``model="paper"``: ``kappa (1 + gamma)``, ``gamma = draw * noise / sqrt(dt)`` (amplitude
+    capped at 1 so that no rate turns negative). ``model="authors"``: uniform on
+    ``[max(0, kappa - w), kappa + w]`` with ``w = 0.25 / sqrt(dt)`` (their driver at dt = 1;
+    its mean exceeds kappa where kappa < w, as theirs does); ``noise`` only switches it on.
+    """
     if draw is None or noise == 0:
         return np.asarray(kappa, dtype=float).copy()
+    if model == "authors":
+        w = AUTHORS_NOISE_WIDTH / np.sqrt(dt)
+        lo, hi = np.maximum(0.0, kappa - w), kappa + w
+        return lo + 0.5 * (draw + 1.0) * (hi - lo)
     return kappa * (1.0 + min(1.0, noise / np.sqrt(dt)) * draw)
 
 
@@ -116,6 +162,14 @@ class TensorGrowthStep:
     stiffness_axes: np.ndarray  # (n, 2, 3) those directions (larger deformation first)
     kappa: np.ndarray
 
+    @property
+    def locked(self) -> np.ndarray:
+        """Cells whose rest shape does not grow in either direction (the positive part
+        clamps both): ``tr(rate) <= 1e-12 tr(M0)``, the round-off of the clamped tensor."""
+        tr_rate = np.einsum("cii->c", self.rate)
+        tr_rest = np.einsum("cii->c", self.rest_tensor)
+        return tr_rate <= 1e-12 * tr_rest
+
 
 def positive_part(T: np.ndarray) -> np.ndarray:
     """``(T)_+``: symmetric tensors with their negative eigenvalues set to zero."""
@@ -124,7 +178,8 @@ def positive_part(T: np.ndarray) -> np.ndarray:
 
 
 def grow_tensor(M: np.ndarray, M0: np.ndarray, normal: np.ndarray, area: np.ndarray,
-                kappa: np.ndarray, law: GrowthLaw, dt: float = 1.0) -> TensorGrowthStep:
+                kappa: np.ndarray, law: GrowthLaw, dt: float = 1.0,
+                exempt: np.ndarray | None = None) -> TensorGrowthStep:
     """One explicit growth update of material-frame rest shapes.
 
     Parameters
@@ -135,6 +190,8 @@ def grow_tensor(M: np.ndarray, M0: np.ndarray, normal: np.ndarray, area: np.ndar
     area, kappa : ndarray (n,)
     law : GrowthLaw
     dt : float
+    exempt : ndarray of bool (n,), optional
+        Cells that grow without feedback (see :func:`feedback_exempt_cells`).
 
     Returns
     -------
@@ -151,7 +208,8 @@ def grow_tensor(M: np.ndarray, M0: np.ndarray, normal: np.ndarray, area: np.ndar
         sigma = 2.0 * law.mu * strain + law.lam * np.einsum("cii->c", strain)[:, None, None] * P
     D = sigma - 0.5 * np.einsum("cii->c", sigma)[:, None, None] * P
     lockhart = kappa[:, None, None] * delta
-    raw = lockhart - 0.5 * law.eta * (D @ delta + delta @ D)
+    eta = law.eta if exempt is None else np.where(exempt, 0.0, law.eta)[:, None, None]
+    raw = lockhart - 0.5 * eta * (D @ delta + delta @ D)
     rate = positive_part(raw)
     # principal deformation directions: the two in-plane eigenvectors of delta
     shift = 1e3 * (np.abs(delta).max() + 1.0) if len(delta) else 0.0

@@ -21,7 +21,7 @@ import numpy as np
 
 from . import __version__, division, geometry, io, lattice, measure
 from .energy import EnergyModel
-from .growth import GrowthLaw, grow_tensor, noise_draw, noisy_rates
+from .growth import GrowthLaw, feedback_exempt_cells, grow_tensor, noise_draw, noisy_rates
 from .relax import RelaxResult, RelaxSettings, relax
 from .scene import Scene
 from .tissue import BOUNDARY, MERISTEM, PRIMORDIUM, Tissue, Topology
@@ -50,7 +50,8 @@ def model_from_scene(scene: Scene) -> Model:
     g = scene["growth"]
     energy = EnergyModel(**mech)
     law = GrowthLaw(eta=g["eta"], noise=g["noise"], driver=g["driver"], stress=g["stress"],
-                    mu=mech["mu"], lam=mech["lam"])
+                    mu=mech["mu"], lam=mech["lam"], feedback_exempt=g["feedback_exempt"],
+                    noise_model=g["noise_model"])
     div = scene["division"]
     return Model(energy, frame, g["integrator"], law, RelaxSettings(**scene["relax"]), float(g["dt"]),
                  div["area_factor"] if div["enabled"] else None, g["max_error"])
@@ -116,6 +117,21 @@ def _worst_cell(tissue: Tissue, result: RelaxResult) -> str:
     c = int(cells[int(np.argmin(walls))]) if len(cells) else -1
     return (f"; the largest force is on vertex {v}, at cell {c} whose shortest wall is "
             f"{min(walls):.3g}" if len(cells) else "")
+
+
+def locked_fractions(tissue: Tissue, locked: np.ndarray) -> dict:
+    """Fraction of locked cells (no rest-shape growth in either direction) per region and
+    among the cells that touch the fixed base: the tissue-table columns ``locked_<region>``
+    and ``locked_base``."""
+    base = np.zeros(tissue.n_cells, dtype=bool)
+    base[tissue.topology.fan_cell[tissue.fixed[tissue.topology.fan_a]]] = True
+    out = {}
+    for code, name in ((PRIMORDIUM, "primordium"), (BOUNDARY, "boundary"), (MERISTEM, "meristem")):
+        sel = tissue.region == code
+        out[f"locked_{name}"] = np.array([float(locked[sel].mean()) if sel.any() else float("nan")])
+    out["locked_base"] = np.array([float(locked[base].mean()) if base.any() else float("nan")])
+    out["locked_all"] = np.array([float(locked.mean())])
+    return out
 
 
 def _region_area(area, region, which):
@@ -198,7 +214,7 @@ def _secant(X: np.ndarray, previous: np.ndarray | None, ratio: float) -> np.ndar
     return X + ratio * (X - previous)
 
 
-def _heun(model: Model, tissue: Tissue, geo, M0, g1, kappa, dt, guess=None):
+def _heun(model: Model, tissue: Tissue, geo, M0, g1, kappa, dt, guess=None, exempt=None):
     """Second-order (Heun) growth update: relax at the Euler prediction, average the rates.
 
     Returns the new rest tensors (in the cells' current planes), the local error estimate
@@ -214,7 +230,7 @@ def _heun(model: Model, tissue: Tissue, geo, M0, g1, kappa, dt, guess=None):
     pred = pred.with_(vertices=res.vertices)
     geo_p = measure.cell_geometry(res.vertices, pred.topology, model.energy.mixed_area)
     M0p = measure.current_rest_tensor(pred, geo_p, model.rest_frame, rest_p)
-    g2 = grow_tensor(geo_p.M, M0p, geo_p.normal, geo_p.area, kappa, model.law, dt)
+    g2 = grow_tensor(geo_p.M, M0p, geo_p.normal, geo_p.area, kappa, model.law, dt, exempt)
     if model.rest_frame == "coaxial":
         # the coaxial rest shape follows M's axes: carry G2's components along them
         e = np.einsum("cki,cij,ckj->ck", geo_p.axes, g2.rate, geo_p.axes)
@@ -392,20 +408,22 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         terms = model.energy.evaluate(tissue.vertices, tissue.topology, rest, grad=False)
         M0 = measure.current_rest_tensor(tissue, geo, model.rest_frame, rest)
         draw = noise_draw(tissue.n_cells, model.law.noise, rng)
+        exempt = feedback_exempt_cells(tissue.topology, tissue.fixed, model.law.feedback_exempt)
         A_T = float(geo.area.sum())
         done = (target is not None and A_T >= target) or tissue.step >= stop["max_steps"]
         dt = _step_size(model, stepper, A_T, target)
         extra, extra_s, rejected, failure, predicted, stop_message = 0, 0.0, 0, "", None, ""
         while True:
-            kappa = noisy_rates(tissue.growth_rate, model.law.noise, draw, dt)
-            gstep = grow_tensor(geo.M, M0, geo.normal, geo.area, kappa, model.law, dt)
+            kappa = noisy_rates(tissue.growth_rate, model.law.noise, draw, dt, model.law.noise_model)
+            gstep = grow_tensor(geo.M, M0, geo.normal, geo.area, kappa, model.law, dt, exempt)
             new_rest, error = gstep.rest_tensor, float("nan")
             if model.integrator != "heun" or done:
                 break
             try:
                 last_dt = stepper.get("last_dt") or dt
                 new_rest, (error, error_cell), pres, predicted = _heun(
-                    model, tissue, geo, M0, gstep, kappa, dt, _secant(tissue.vertices, previous, dt / last_dt))
+                    model, tissue, geo, M0, gstep, kappa, dt, _secant(tissue.vertices, previous, dt / last_dt),
+                    exempt)
                 extra, extra_s = extra + pres.evaluations, extra_s + pres.seconds
             except SimulationError as exc:
                 error, failure = float("inf"), str(exc)
@@ -426,6 +444,7 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         trow["predictor_seconds"] = np.array([extra_s])
         trow["dt"] = np.array([float("nan") if done else dt])
         trow["rejected_steps"] = np.array([rejected])
+        trow.update(locked_fractions(tissue, gstep.locked))
         writer.add("tissue", trow)
         writer.add("cells", measure.cell_rows(tissue, geo, M0, gstep))
         if done or stop_message or tissue.step % every == 0:

@@ -27,7 +27,8 @@ DEFAULTS: dict[str, Any] = {
                   "mixed_area": "barycentric", "gap_smoothing": 1e-3,
                   "rest_frame": "coaxial", "barrier_min": 0.1, "barrier_stiffness": 0.01},
     "growth": {"kappa_s": 0.1, "kappa_f": 0.5, "eta": 8.0, "noise": 0.1, "dt": 8.0,
-               "driver": "deformation", "stress": "paper", "integrator": "heun", "max_error": 0.02},
+               "driver": "deformation", "stress": "paper", "integrator": "heun", "max_error": 0.02,
+               "feedback_exempt": "fixed_base", "noise_model": "paper"},
     "division": {"enabled": False, "area_factor": 2.0},
     "relax": {"method": "lbfgs", "gtol": 1e-5, "max_evaluations": 20000, "max_seconds": 120.0,
               "vector_storage": 10, "restarts": 3, "xtol_abs": 1e-5, "initial_step": 1e-3},
@@ -75,6 +76,8 @@ SCHEMA = _obj({
         "stress": {"enum": ["authors", "paper"]},
         "integrator": {"enum": ["euler", "heun"]},
         "max_error": {"type": ["number", "null"], "exclusiveMinimum": 0, "maximum": 1},
+        "feedback_exempt": {"enum": ["none", "fixed_base", "fixed_base_2"]},
+        "noise_model": {"enum": ["paper", "authors"]},
     }),
     "division": _obj({
         "enabled": {"type": "boolean"},
