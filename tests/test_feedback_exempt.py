@@ -75,8 +75,10 @@ def test_locked_means_no_growth_in_either_direction():
     g = grow_tensor(M, M0, normal, np.ones(n), np.full(n, 0.1), strong)
     # cell 2 (tr M0 = 1, sigma = 2 strain): D = +-0.16, raw_x = 0.1 * 0.06 - 40 * 0.16 * 0.06 < 0,
     # raw_y = 0.1 * (-0.1) - 40 * (-0.16) * (-0.1) < 0; cell 1: D = +-0.1, both raw < 0 too:
-    # past eta* the feedback clamps the stretched axis and compression the other
-    np.testing.assert_array_equal(g.locked, [True, True, True])
+    # past eta* the feedback clamps the stretched axis and compression the other. Cell 0 is
+    # compressed unequally (D = +-0.01): the feedback makes it grow along its less compressed
+    # axis (claim 16), raw_x = -0.005 + 40 * 0.01 * 0.05 > 0, so it is no longer locked
+    np.testing.assert_array_equal(g.locked, [False, True, True])
 
 
 def test_locked_fractions_per_region():
