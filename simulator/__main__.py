@@ -78,6 +78,8 @@ def _disk_full(e: BaseException) -> bool:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m simulator",
                                 description="3D vertex model of shoot apical meristem growth.")
+    from .provenance import VersionAction
+    p.add_argument("--version", action=VersionAction)
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="run one scene into a run folder",
                        description="Grow the tissue of a scene YAML and write Parquet tables into --out.")
