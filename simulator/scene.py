@@ -32,9 +32,12 @@ DEFAULTS: dict[str, Any] = {
     "division": {"enabled": False, "area_factor": 2.0},
     "relax": {"method": "lbfgs", "gtol": 1e-5, "max_evaluations": 20000, "max_seconds": 120.0,
               "vector_storage": 10, "restarts": 3, "xtol_abs": 1e-5, "initial_step": 1e-3},
-    "stop": {"area_total": 850.0, "area_ratio": None, "max_steps": 3000},
+    "stop": {"area_total": 850.0, "area_ratio": None, "max_steps": 3000, "max_time": None},
     "output": {"vertices_every": 1},
 }
+
+RADIUS_MIN = 0.84     # sqrt(7)/pi = 0.8422: the smallest dome radius for the smallest lattice (2 rings)
+RADIUS_MAX = 1e6
 
 _num = {"type": "number"}
 _pos = {"type": "number", "exclusiveMinimum": 0}
@@ -51,7 +54,10 @@ SCHEMA = _obj({
     "seed": {"type": "integer", "minimum": 0, "maximum": 2**63 - 1},
     "lattice": _obj({
         "rings": {"type": "integer", "minimum": 2, "maximum": 200},
-        "radius": {"anyOf": [{"type": "null"}, _pos]},
+        # a dome needs l_max / radius < pi (see _check_semantics); 0.84 < sqrt(7)/pi is the bound
+        # for 2 rings, 1e6 keeps the dome's height (l^2/2R) above the round-off of R cos(l/R)
+        "radius": {"anyOf": [{"type": "null"},
+                             {"type": "number", "exclusiveMinimum": RADIUS_MIN, "maximum": RADIUS_MAX}]},
         "flat": {"type": "boolean"},
         "jitter": {"type": "number", "minimum": 0, "maximum": 0.3},
         "pinch_wall": {"anyOf": [{"type": "null"}, {"type": "number", "exclusiveMinimum": 0, "maximum": 1}]},
@@ -96,6 +102,7 @@ SCHEMA = _obj({
         "area_total": {"anyOf": [{"type": "null"}, _pos]},
         "area_ratio": {"anyOf": [{"type": "null"}, {"type": "number", "exclusiveMinimum": 1, "maximum": 1000}]},
         "max_steps": {"type": "integer", "minimum": 0, "maximum": 10**7},
+        "max_time": {"anyOf": [{"type": "null"}, {"type": "number", "exclusiveMinimum": 0, "maximum": 1e9}]},
     }),
     "output": _obj({
         "vertices_every": {"type": "integer", "minimum": 1, "maximum": 10**7},
@@ -103,8 +110,101 @@ SCHEMA = _obj({
 })
 
 
+MAX_YAML_DEPTH = 64   # nesting levels of a scene or config YAML (a scene needs 3)
+
+
+class SceneError(ValueError):
+    """An invalid scene; the message names the field and what is allowed."""
+
+
 class _Loader(yaml.SafeLoader):
-    """SafeLoader that also reads ``1e-6`` (no dot) as a float, as YAML 1.2 and users do."""
+    """SafeLoader for scenes and configs.
+
+    * reads ``1e-6`` (no dot) as a float, as YAML 1.2 and users do;
+    * refuses a key given twice in one mapping, at any depth (PyYAML keeps the last value
+      silently, so ``growth: {eta: 0}`` followed by ``growth: {kappa_f: 1}`` would drop eta);
+    * refuses anchors and aliases (``&a``, ``*a``): a scene never needs them, and nested
+      aliases expand exponentially ("billion laughs");
+    * refuses nesting deeper than ``MAX_YAML_DEPTH``.
+
+    Every refusal is a :class:`SceneError` naming the source, the line and the column.
+    """
+
+    def __init__(self, stream, source: str = "scene"):
+        super().__init__(stream)
+        self.source = source
+        self._depth = 0
+        self._root = None
+
+    def _where(self, mark) -> str:
+        if mark is None:
+            return self.source
+        return f"{self.source}: line {mark.line + 1}, column {mark.column + 1}"
+
+    def compose_node(self, parent, index):
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent):
+            raise SceneError(f"{self._where(event.start_mark)}: YAML alias '*{event.anchor}' is not allowed "
+                             "(anchors and aliases can expand exponentially); write the value out")
+        if getattr(event, "anchor", None) is not None:
+            raise SceneError(f"{self._where(event.start_mark)}: YAML anchor '&{event.anchor}' is not allowed "
+                             "(anchors and aliases can expand exponentially); write the values out")
+        self._depth += 1
+        try:
+            if self._depth > MAX_YAML_DEPTH:
+                raise SceneError(f"{self._where(event.start_mark)}: YAML nested deeper than {MAX_YAML_DEPTH} levels")
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def construct_document(self, node):
+        self._root = node
+        return super().construct_document(node)
+
+    def construct_object(self, node, deep=False):
+        try:
+            return super().construct_object(node, deep)
+        except (SceneError, yaml.YAMLError, RecursionError):
+            raise
+        except (ValueError, OverflowError) as e:   # e.g. an integer literal beyond Python's digit limit
+            shown = str(getattr(node, "value", ""))
+            shown = shown if len(shown) <= 30 else shown[:27] + "..."
+            raise SceneError(f"{self._where(node.start_mark)}: the value {shown!r} cannot be read "
+                             f"({(str(e).splitlines() or [type(e).__name__])[0][:80]})") from None
+
+    def _path_to(self, target) -> str:
+        """Dotted path of the mapping node ``target`` from the document root ('' at the top)."""
+        stack = [(self._root, [])]
+        while stack:
+            node, path = stack.pop()
+            if node is target:
+                return ".".join(path)
+            if isinstance(node, yaml.MappingNode):
+                stack.extend((v, path + [str(getattr(k, "value", "?"))]) for k, v in node.value)
+            elif isinstance(node, yaml.SequenceNode):
+                stack.extend((v, path + [str(i)]) for i, v in enumerate(node.value))
+        return ""
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen = {}
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    first = seen.get(key)
+                except TypeError:      # unhashable: SafeConstructor reports it with its line
+                    continue
+                if first is not None:
+                    parent = self._path_to(node)
+                    field = f"{parent}.{key}" if parent else str(key)
+                    same = "" if first.value == key_node.value else f" as '{first.value}'"
+                    raise SceneError(
+                        f"{self._where(key_node.start_mark)}: duplicate key '{field}' (first given{same} at line "
+                        f"{first.start_mark.line + 1}); YAML would keep only the last value: merge the two")
+                seen[key] = key_node
+        return super().construct_mapping(node, deep)
 
 
 _Loader.add_implicit_resolver(
@@ -117,8 +217,59 @@ _Loader.add_implicit_resolver(
     list("-+0123456789."))
 
 
-class SceneError(ValueError):
-    """An invalid scene; the message names the field and what is allowed."""
+def load_yaml_strict(text: str, source: str = "<string>") -> Any:
+    """Parse one YAML document with the scene loader's rules.
+
+    Duplicate keys (at any depth), anchors and aliases, and nesting deeper than
+    ``MAX_YAML_DEPTH`` are refused; ``1e-6`` reads as a float.
+
+    Parameters
+    ----------
+    text : str
+        The YAML text.
+    source : str
+        Name used in messages (a file path).
+
+    Returns
+    -------
+    object
+        The parsed document (``None`` for an empty one).
+
+    Raises
+    ------
+    SceneError
+        One line naming ``source``, the line and column, and the problem (a YAML syntax
+        error, a duplicate key, an alias, a value that cannot be read).
+    """
+    loader = None
+    try:
+        loader = _Loader(text, source)   # the reader checks the characters here
+        return loader.get_single_data()
+    except SceneError:
+        raise
+    except yaml.MarkedYAMLError as e:
+        mark = e.problem_mark or e.context_mark
+        what = e.problem or e.context or type(e).__name__
+        ctx = ""
+        if e.context and e.problem:
+            cm = e.context_mark
+            ctx = f" ({e.context}" + (f" started at line {cm.line + 1}, column {cm.column + 1})" if cm else ")")
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise SceneError(f"{source}: not valid YAML{where}: {what}{ctx}") from None
+    except yaml.YAMLError as e:      # ReaderError: a character YAML does not accept
+        pos = getattr(e, "position", None)
+        where = ""
+        if isinstance(pos, int):
+            line = text.count("\n", 0, pos) + 1
+            col = pos - (text.rfind("\n", 0, pos) + 1) + 1
+            where = f" at line {line}, column {col}"
+        first = (str(e).splitlines() or [type(e).__name__])[0]
+        raise SceneError(f"{source}: not valid YAML{where}: {first}") from None
+    except RecursionError:
+        raise SceneError(f"{source}: YAML nested too deeply") from None
+    finally:
+        if loader is not None:
+            loader.dispose()
 
 
 @dataclass(frozen=True)
@@ -253,6 +404,17 @@ def _check_semantics(d: dict, source: str) -> None:
         raise SceneError(
             f"{source}: field 'primordium.axial' {[q, r]} is not a cell of a lattice with {L} rings "
             f"(allowed: hex distance from the centre (|q|+|r|+|q+r|)/2 <= {L - 1})")
+    R = d["lattice"]["radius"]
+    if R is not None and not d["lattice"]["flat"]:
+        # the farthest vertex of an L-ring lattice lies at l_max = sqrt(3L(L-1)+1) from the centre; it maps
+        # to the polar angle l_max / R, which must stay below pi or the dome wraps past the pole
+        bound = math.sqrt(3 * L * (L - 1) + 1) / math.pi
+        if not R > bound:
+            shown = math.ceil(bound * 1e4) / 1e4
+            raise SceneError(
+                f"{source}: field 'lattice.radius' {R!r} is too small for a lattice with {L} rings: the dome "
+                f"would wrap past its pole (allowed: null for the default sqrt(3)(L-1) = {math.sqrt(3) * (L - 1):.4g}, "
+                f"or {shown} <= radius <= {RADIUS_MAX:g}, since sqrt(3L(L-1)+1)/pi = {bound:.6g})")
     if d["growth"]["kappa_f"] == 0 and d["growth"]["kappa_s"] == 0 and d["stop"]["max_steps"] > 0:
         raise SceneError(f"{source}: fields 'growth.kappa_f' and 'growth.kappa_s' are both 0: nothing grows")
 
@@ -263,13 +425,8 @@ def load_scene(path: str | Path) -> Scene:
     if not path.is_file():
         raise SceneError(f"scene file {str(path)!r} does not exist")
     try:
-        data = yaml.load(path.read_text(), Loader=_Loader)
-    except yaml.YAMLError as e:
-        raise SceneError(f"{path}: not valid YAML ({e.__class__.__name__}: {str(e).splitlines()[0]})") from None
+        text = path.read_text()
     except UnicodeDecodeError:
         raise SceneError(f"{path}: not a UTF-8 text file") from None
-    except RecursionError:
-        raise SceneError(f"{path}: YAML nested too deeply or referring to itself") from None
-    except ValueError as e:   # e.g. an integer literal beyond Python's digit limit
-        raise SceneError(f"{path}: a value cannot be read ({str(e).splitlines()[0][:80]})") from None
+    data = load_yaml_strict(text, str(path))   # duplicate keys, aliases, syntax: line and column
     return validate(data, str(path))
