@@ -24,6 +24,7 @@ include: "workflow/rules/analyse.smk"
 include: "workflow/rules/tables.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/verify.smk"
+include: "workflow/rules/variants.smk"
 
 
 rule all:
@@ -34,4 +35,5 @@ rule all:
         "results/tables/run_statistics.csv",
         "results/claims.csv",
         rules.verify.input,
+        rules.variants.input,
     default_target: True

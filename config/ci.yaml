@@ -9,6 +9,7 @@ base:
   lattice: {rings: 7}
   primordium: {axial: [-1, 2]}
   stop: {area_total: 393.6, max_steps: 1500}
+  growth: {feedback_exempt: fixed_base}
   output: {vertices_every: 1}    # every step: the default Heun dt = 8 takes ~30-60 steps
 defaults: {kappa_f: 0.5, kappa_s: 0.1, eta: 0.0, mu_b: 0.1, lam: 0.0, division: false}
 grids:
@@ -29,6 +30,47 @@ figures:
   area_points: 21
   snapshot_areas: [333.0, 363.0, 393.0]
   feedback_eta: 8.0
+variants:
+  default: fixed-base
+  study:
+    fixed-base: {}
+    none: {growth: {feedback_exempt: none}}
+  replicates: 1
+  stop: {max_time: 700.0, max_steps: 600}
+  grids:
+    rg_sweep: {kappa_s: 0.05, kappa_f: [0.05, 0.25, 0.5]}
+    eta_sweep: {eta: [0.0, 8.0], rates: {rg4.8: [0.5, 0.1]}}
+    equal_rg:
+      rg9.6: [[0.5, 0.05], [1.0, 0.1]]
+      rg4.8: [[0.25, 0.05], [0.5, 0.1]]
+    bending: {mu_b: [0.05, 0.1], eta: [0.0, 8.0]}
+    poisson: {nu: 0.375, eta: [0.0, 8.0]}
+    division: {eta: [0.0, 8.0], area_factor: 2.0}
+    uniform: {kappa: 0.5}
+claims:                   # the thresholds of config/config.yaml (their reasons are there); A_T scaled by 393/850
+  report_area: 370.0
+  late_phase: [370.0, 393.0]
+  high_feedback_eta: [8.0]
+  rg_reference: 9.6
+  thresholds:
+    c1_relative_bulge: {value: 0.25, reason: "as config/config.yaml"}
+    c2_rho: {value: 0.8, reason: "as config/config.yaml"}
+    c3_curve_difference: {value: 0.15, reason: "as config/config.yaml"}
+    c4_rho: {value: 0.8, reason: "as config/config.yaml"}
+    c4_area_spread: {value: 0.10, reason: "as config/config.yaml"}
+    c5_rho: {value: 0.8, reason: "as config/config.yaml"}
+    c6_rho: {value: 0.8, reason: "as config/config.yaml"}
+    c6_late_gain_ratio: {value: 0.25, reason: "as config/config.yaml"}
+    c7_rho: {value: 0.8, reason: "as config/config.yaml"}
+    c9_rho: {value: 0.8, reason: "as config/config.yaml"}
+    c9_relative_range: {value: 0.25, reason: "as config/config.yaml"}
+    c11_relative_difference: {value: 0.15, reason: "as config/config.yaml"}
+    c12_tracking: {value: 0.2, reason: "as config/config.yaml"}
+    c12_saturation: {value: 0.8, reason: "as config/config.yaml"}
+    c13_rho: {value: 0.8, reason: "as config/config.yaml"}
+    c14_rho: {value: 0.8, reason: "as config/config.yaml"}
+    c15_relative_change: {value: 0.25, reason: "as config/config.yaml"}
+    c17_rg_spread: {value: 0.10, reason: "as config/config.yaml"}
 verification:
   base:
     lattice: {rings: 5}

@@ -2,13 +2,13 @@
 # config/README.md explains each key. Scene keys follow simulator/scene.py (DEFAULTS).
 scene: paper              # name of this configuration; runs go to results/runs/<scene>/<params>/
 seed: 1                   # base seed; replicate r of a grid point uses seed + r
-replicates: 1             # noise replicates per grid point (curves show mean and spread if > 1)
+replicates: 3             # noise replicates per grid point: curves show the seed mean and a band, claims are judged on the mean
 
 base:                     # scene keys shared by every run (merged onto the simulator defaults)
   lattice: {rings: 10}
   primordium: {axial: [-3, 4]}
   stop: {area_total: 850.0, max_steps: 1500}
-  growth: {dt: 4.0}       # Heun (the default integrator); at L = 10 dt = 8 is 2.5 % off in h (benchmarks/timestep_check.py)
+  growth: {dt: 4.0, feedback_exempt: fixed_base}   # Heun dt 4: at L = 10 dt = 8 is 2.5 % off in h; exemption: see variants
   output: {vertices_every: 1}    # every step: Heun dt = 4 takes ~40-80 steps
 
 defaults:                 # values of the swept parameters where a grid does not set them
@@ -50,6 +50,53 @@ figures:
   snapshot_areas: [720.0, 785.0, 850.0]
   feedback_eta: 8.0       # the "with feedback" case of the paired panels
 
+variants:                 # `snakemake variants` (part of `all`): the model choices the paper leaves open
+  default: fixed-base     # the variant of `base` above, whose runs make the paper figures (see README, "Variants")
+  study:                  # name (no '_') -> scene keys laid over `base`
+    fixed-base: {}                                          # feedback off in the cells touching the fixed base (authors' engine switch)
+    none: {growth: {feedback_exempt: none}}                 # feedback in every cell (the authors' public driver)
+    fixed-base-2: {growth: {feedback_exempt: fixed_base_2}} # two rings of cells exempt
+    authors-law: {growth: {driver: strain, stress: authors}} # dM0/dt = k (M - M0)/tr M0, sigma = mu A (M - M0)/tr M0 (their code)
+    material-frame: {mechanics: {rest_frame: material}}     # M0 carried with the cell instead of coaxial with M
+    authors-noise: {growth: {noise_model: authors}}         # k_c ~ U(max(0, k - 0.25), k + 0.25) per cell and step
+  replicates: 1           # seeds per variant point (the default's seed spread is in results/claims.csv)
+  stop: {max_time: 700.0, max_steps: 600}   # arrested variants end here (eta 0 needs growth time ~115, the slowest default ~180)
+  grids:                  # the points every claim needs, coarser than `grids`
+    rg_sweep: {kappa_s: 0.05, kappa_f: [0.05, 0.1, 0.15, 0.25, 0.5, 0.75, 0.95]}
+    eta_sweep: {eta: [0.0, 1.0, 2.0, 4.0, 8.0, 16.0], rates: {rg4.8: [0.5, 0.1]}}
+    equal_rg:
+      rg9.6: [[0.5, 0.05], [1.0, 0.1]]
+      rg4.8: [[0.25, 0.05], [0.5, 0.1]]
+    bending: {mu_b: [0.02, 0.1, 0.2], eta: [0.0, 8.0]}
+    poisson: {nu: 0.375, eta: [0.0, 4.0, 8.0, 16.0]}
+    division: {eta: [0.0, 8.0], area_factor: 2.0}
+    uniform: {kappa: 0.5}
+
+claims:                   # the paper's reference points and every threshold, each with the words it comes from.
+  # Fixed in the commit that introduced them, before the runs that judge them; never moved after a verdict.
+  report_area: 800.0      # every claim is also read at this A_T and reported beside the A_T 850 (figures.area_stop) verdict
+  late_phase: [800.0, 850.0]   # claim 6: "eventually ceasing growth" -- the last stretch of growth, report_area to area_stop
+  high_feedback_eta: [8.0, 16.0]   # "high feedback" has no value in the paper: the upper part of the eta sweep, each must hold
+  rg_reference: 9.6       # claim 11: a fitted r_g (Table S2 gives 9.6 at kappa_f/kappa_s = 15), not an input ratio
+  thresholds:
+    c1_relative_bulge: {value: 0.25, reason: "'expands without significant morphological changes': a bulge under a quarter of the r_g 4.8 one"}
+    c2_rho: {value: 0.8, reason: "'increasing r_g leads to higher outgrowth ... going hand in hand with' A_p: a monotone rise, Spearman rho > 0.8"}
+    c3_curve_difference: {value: 0.15, reason: "'has no effect on the height dynamics': the two curves within 15 % of the rise"}
+    c4_rho: {value: 0.8, reason: "'the outgrowth is higher when cellular response to mechanics is enhanced': monotone rise"}
+    c4_area_spread: {value: 0.10, reason: "'leaving the primordial tissue area almost unchanged': A_p within 10 % of its eta-0 value"}
+    c5_rho: {value: 0.8, reason: "'diverge during growth more and more with increasing feedback': monotone rise of the gap"}
+    c6_rho: {value: 0.8, reason: "'Mechanical feedback drives both orthoradial and radial growth to plummet': monotone fall"}
+    c6_late_gain_ratio: {value: 0.25, reason: "'eventually ceasing growth entirely at high mechanical feedback': late boundary-area gain under a quarter of eta 0's"}
+    c7_rho: {value: 0.8, reason: "'both the rate of height growth and the stress anisotropy ... increase': monotone rise"}
+    c9_rho: {value: 0.8, reason: "'boundary cells become increasingly anisotropic in shape with mechanical feedback': monotone fall of roundness"}
+    c9_relative_range: {value: 0.25, reason: "'while the meristem and the primordial cells remain the same': their change under a quarter of the boundary's"}
+    c11_relative_difference: {value: 0.15, reason: "'was able to grow to the same height': within 15 %"}
+    c12_tracking: {value: 0.2, reason: "Table S2: r_g equals kappa_f/kappa_s within rounding up to ratio 3 (1.1, 2.1, 3.0): within 20 %"}
+    c12_saturation: {value: 0.8, reason: "Table S2: r_g 10.3 at ratio 19 (0.54 of the ratio): saturated means under 0.8 of the ratio"}
+    c13_rho: {value: 0.8, reason: "'By lowering bending stiffness, the growth of primordia becomes faster': monotone"}
+    c14_rho: {value: 0.8, reason: "'These trends ... remained intact': the same monotone rises as claims 4 and 5"}
+    c15_relative_change: {value: 0.25, reason: "'does not have significant impact on the shape measure' unlike 'the wall based one, which can be susceptible': under a quarter of the wall-based change"}
+    c17_rg_spread: {value: 0.10, reason: "'growth rates ... are unaffected by mechanical feedback, keeping the growth ratio fixed': fitted r_g within 10 % of eta 0's, as for A_p in claim 4"}
 verification:             # `snakemake verify` (part of `all`): numerics, not physics
   base:                   # the reference scene of the work-precision study (noise off)
     lattice: {rings: 7}

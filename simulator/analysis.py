@@ -22,7 +22,9 @@ def run_summary(tissue: pd.DataFrame, cells: pd.DataFrame) -> pd.DataFrame:
 
     Columns: everything of ``tissue.parquet``, ``mean_area_<region>``,
     ``roundness_<region>``, ``boundary_<field>`` for the boundary-cell means of
-    :data:`BOUNDARY_MEANS`, and ``boundary_stress_difference`` (orthoradial - radial).
+    :data:`BOUNDARY_MEANS`, ``boundary_stress_difference`` (orthoradial - radial), and the
+    run's fitted ``kappa_star_f``, ``kappa_star_s`` and ``r_g`` (:func:`growth_ratio`, the
+    same on every row; NaN if the fit fails).
     """
     g = cells.groupby(["step", "region"])
     area = g["area"].mean().unstack("region")
@@ -39,7 +41,16 @@ def run_summary(tissue: pd.DataFrame, cells: pd.DataFrame) -> pd.DataFrame:
         out[f"boundary_{c}"] = bm[c]
     if "boundary_stress_radial" in out:
         out["boundary_stress_difference"] = out["boundary_stress_orthoradial"] - out["boundary_stress_radial"]
-    return out.reset_index()
+    out = out.reset_index()
+    fit = {"kappa_star_f": np.nan, "kappa_star_s": np.nan, "r_g": np.nan}
+    if len(out) >= 3 and "mean_area_primordium" in out and "mean_area_meristem" in out:
+        try:
+            fit = growth_ratio(out)
+        except (RuntimeError, ValueError, TypeError):   # a fit that does not converge stays NaN
+            pass
+    for k, v in fit.items():
+        out[k] = float(v)   # the run's fitted rates, on every row
+    return out
 
 
 def on_area_grid(summary: pd.DataFrame, grid: np.ndarray, columns: list[str]) -> pd.DataFrame:

@@ -1,4 +1,4 @@
-"""The paper's 16 claims, each turned into a measured quantity and a test.
+"""The paper's 17 claims, each turned into a measured quantity and a test.
 
 :func:`evaluate` returns one row per claim: what was measured, the paper's value or
 direction, the test applied, the measured value and whether it passes. A failed claim is a
@@ -28,12 +28,6 @@ def _at(runs, column, area):
     return float(np.nanmean(vals)) if np.isfinite(vals).any() else float("nan")
 
 
-def _mean_over(runs, column, a0, a1, n=20):
-    g = np.linspace(a0, a1, n)
-    vals = [np.nanmean(analysis.on_area_grid(r.summary, g, [column])[column]) for r in runs]
-    return float(np.nanmean(vals))
-
-
 def _rho(x, y):
     x, y = np.asarray(x, float), np.asarray(y, float)
     ok = np.isfinite(x) & np.isfinite(y)
@@ -42,12 +36,6 @@ def _rho(x, y):
     if ok.sum() == 2:
         return float(np.sign(np.diff(y[ok])[0] * np.diff(x[ok])[0]))
     return float(spearmanr(x[ok], y[ok]).statistic)
-
-
-def _row(n, claim, quantity, paper, test, measured, ok, note=""):
-    return {"claim": n, "statement": claim, "quantity": quantity, "paper": paper, "test": test,
-            "measured": measured, "pass": bool(ok) if ok is not None else False,
-            "note": note}
 
 
 def wall_shrink_change(n_steps: int = 5) -> float:
@@ -74,6 +62,25 @@ def wall_shrink_change(n_steps: int = 5) -> float:
     return worst
 
 
+def wall_tensor_change(n_steps: int = 5) -> float:
+    """The same hexagon measured by a wall-based shape measure, the texture tensor
+    ``sum_walls e e^T / sum_walls |e|^2``: largest relative change of its eigenvalues."""
+    ang = np.deg2rad(30 + 60 * np.arange(6))
+    X = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    base, worst = None, 0.0
+    for t in np.linspace(0, 1, n_steps):
+        Y = X.copy()
+        mid = 0.5 * (X[0] + X[1])
+        Y[0], Y[1] = X[0] + t * (mid - X[0]), X[1] + t * (mid - X[1])
+        e = np.roll(Y, -1, axis=0) - Y
+        W = np.einsum("ei,ej->ij", e, e) / np.einsum("ei,ei->", e, e)
+        eig = np.linalg.eigvalsh(W)
+        if base is None:
+            base = eig
+        worst = max(worst, float(np.max(np.abs(eig - base) / base)))
+    return worst
+
+
 def compression_response(etas=(0.0, 2.0, 4.0, 8.0)) -> list[float]:
     """Growth along the less-compressed axis / along the more-compressed axis of a single
     cell under biaxial compression, for rising eta (cf. fig:compressiveFeedback)."""
@@ -87,216 +94,328 @@ def compression_response(etas=(0.0, 2.0, 4.0, 8.0)) -> list[float]:
     return out
 
 
-def evaluate(runs: dict, params: dict, table_s2: pd.DataFrame) -> pd.DataFrame:
-    """All claims. ``runs`` maps grid names to lists of RunData (see workflow/rules/figures.smk)."""
-    f = params["figures"]
-    a0, a1 = f["area_start"], f["area_stop"]
-    fe = f["feedback_eta"]
-    rows = []
+def _part(name, value, op, threshold):
+    """One test of a claim: ``value op threshold``; margin > 0 where it holds."""
+    value = float(value)
+    ok = bool(np.isfinite(value) and (value > threshold if op == ">" else value < threshold))
+    margin = (value - threshold) if op == ">" else (threshold - value)
+    return {"name": name, "value": value, "op": op, "threshold": float(threshold), "ok": ok,
+            "margin": float(margin) if np.isfinite(value) else float("nan")}
+
+
+def _claim(n, statement, quantity, paper, parts, measured, note=""):
+    """A claim row: it holds when every part holds; its value is the part closest to failing."""
+    ok = all(p["ok"] for p in parts)
+    finite = [p for p in parts if np.isfinite(p["margin"])]
+    bind = min(finite, key=lambda p: p["margin"] / max(abs(p["threshold"]), 1.0)) if finite else parts[0]
+    return {"claim": n, "statement": statement, "quantity": quantity, "paper": paper,
+            "test": " and ".join(f"{p['name']} {p['op']} {p['threshold']:g}" for p in parts),
+            "measured": measured, "binding": bind["name"], "op": bind["op"], "value": bind["value"],
+            "threshold": bind["threshold"], "margin": bind["margin"], "pass": ok, "note": note}
+
+
+def _fmt(x, digits=3):
+    return "nan" if not np.isfinite(x) else f"{x:.{digits}g}"
+
+
+def _thresholds(params):
+    return {k: float(v["value"]) for k, v in params["claims"]["thresholds"].items()}
+
+
+def evaluate_at(runs: dict, params: dict, area: float) -> list[dict]:
+    """Every claim, read at the tissue area ``area`` (the paper's A_T = 850 snapshot, or the
+    A_T = 800 reported beside it), on the replicate mean of whatever runs are given.
+
+    ``runs`` maps grid names (``eta``, ``rg``, ``equal96``, ``equal48``, ``bending``,
+    ``poisson``, ``division``, ``uniform``, ``cells_eta``) to lists of RunData;
+    ``params["claims"]`` holds the reference points and the thresholds (config.yaml).
+    """
+    f, c = params["figures"], params["claims"]
+    T = _thresholds(params)
+    a0, a1 = f["area_start"], area
+    late0 = min(c["late_phase"][0], a1 - 1e-9)
+    fe = float(f["feedback_eta"])
     eta = _by(runs["eta"], lambda r: r.eta)
     etas = list(eta)
-    e0, emax = etas[0], etas[-1]
-    efb = fe if fe in eta else emax
+    e0 = etas[0]
+    efb = fe if fe in eta else etas[-1]
+    high = [e for e in c["high_feedback_eta"] if e in eta] or [etas[-1]]
+    rows = []
 
     # 1 uniform growth: no bulge
     uni = runs["uniform"]
     rise_u = _at(uni, "height", a1) - _at(uni, "height", a0)
     ctrl_u = _at(uni, "height_control", a1) - _at(uni, "height_control", a0)
     rise_p = _at(eta[e0], "height", a1) - _at(eta[e0], "height", a0)
-    rows.append(_row(1, "Uniform kappa: the dome grows without a bulge",
-                     "height rise of the primordium patch minus that of the control patch, uniform kappa, "
-                     "relative to the rise at r_g 4.8",
-                     "no bulge", "(rise - control rise) / rise(r_g 4.8, eta 0) < 0.25",
-                     (rise_u - ctrl_u) / rise_p, (rise_u - ctrl_u) / rise_p < 0.25))
+    v1 = (rise_u - ctrl_u) / rise_p
+    rows.append(_claim(1, "Uniform kappa: the dome grows without a bulge",
+                       "height rise of the primordium patch minus that of the control patch, uniform kappa, "
+                       "relative to the rise at r_g 4.8 (eta 0)", "no bulge",
+                       [_part("relative bulge", v1, "<", T["c1_relative_bulge"])], _fmt(v1)))
 
     # 2 h and A_p rise with r_g (eta 0)
     rg = _by(runs["rg"], lambda r: r.rates[0])
     kf = list(rg)
-    h = [_at(rg[k], "height", a1) for k in kf]
-    ap = [_at(rg[k], "area_primordium", a1) for k in kf]
-    rho_h, rho_a = _rho(kf, h), _rho(kf, ap)
-    rows.append(_row(2, "Height at a given A_T rises with r_g; so does primordial area (eta = 0)",
-                     "Spearman rho of h(A_T end) and A_p(A_T end) against kappa_f", "rising",
-                     "both rho > 0.8", f"{rho_h:.2f}, {rho_a:.2f}", rho_h > 0.8 and rho_a > 0.8))
+    rho_h = _rho(kf, [_at(rg[k], "height", a1) for k in kf])
+    rho_a = _rho(kf, [_at(rg[k], "area_primordium", a1) for k in kf])
+    rows.append(_claim(2, "Height at a given A_T rises with r_g; so does primordial area (eta = 0)",
+                       "Spearman rho of h and of A_p against kappa_f", "rising",
+                       [_part("rho(h)", rho_h, ">", T["c2_rho"]), _part("rho(A_p)", rho_a, ">", T["c2_rho"])],
+                       f"rho(h) {_fmt(rho_h, 2)}, rho(A_p) {_fmt(rho_a, 2)}"))
 
     # 3 equal r_g pairs: same h(A_T)
     diffs = []
+    g = np.linspace(a0, a1, 20)
     for key in ("equal96", "equal48"):
-        pair = runs[key]
-        by = _by(pair, lambda r: r.rates)
-        g = np.linspace(a0, a1, 20)
+        by = _by(runs[key], lambda r: r.rates)
         curves = [np.nanmean([analysis.on_area_grid(r.summary, g, ["height"])["height"] for r in v], axis=0)
                   for v in by.values()]
-        rise = [c - c[0] for c in curves]
+        rise = [cv - cv[0] for cv in curves]
         diffs.append(float(np.nanmax(np.abs(rise[0] - rise[1])) / max(np.nanmax(np.abs(rise[1])), 1e-12)))
-    rows.append(_row(3, "Two rate pairs with the same r_g give the same h(A_T) curve",
-                     "max |h1 - h2| rise difference over the A_T range / max rise, for the x0.5 and x1 pairs",
-                     "same curve", "both < 0.15", ", ".join(f"{d:.3f}" for d in diffs), max(diffs) < 0.15))
+    rows.append(_claim(3, "Two rate pairs with the same r_g give the same h(A_T) curve",
+                       "largest difference of the height rise over the A_T range / largest rise, x0.5 and x1 pairs",
+                       "same curve", [_part("difference r_g 9.6 pair", diffs[0], "<", T["c3_curve_difference"]),
+                                      _part("difference r_g 4.8 pair", diffs[1], "<", T["c3_curve_difference"])],
+                       ", ".join(_fmt(d) for d in diffs)))
 
     # 4 h rises with eta, A_p nearly unchanged
     h_eta = [_at(eta[e], "height", a1) for e in etas]
     ap_eta = [_at(eta[e], "area_primordium", a1) for e in etas]
-    spread = (np.nanmax(ap_eta) - np.nanmin(ap_eta)) / np.nanmean(ap_eta)
+    spread = (np.nanmax(ap_eta) - np.nanmin(ap_eta)) / ap_eta[0]
     rho = _rho(etas, h_eta)
-    rows.append(_row(4, "At r_g 4.8, h rises with eta while the primordial area stays nearly unchanged",
-                     "Spearman rho of h(A_T end) vs eta; relative spread of A_p(A_T end) over eta",
-                     "h rising, A_p ~constant", "rho > 0.8 and spread < 0.10",
-                     f"rho {rho:.2f}, spread {spread:.3f}", rho > 0.8 and spread < 0.10))
+    rows.append(_claim(4, "At r_g 4.8, h rises with eta while the primordial area stays nearly unchanged",
+                       "Spearman rho of h vs eta; (max - min) of A_p over eta / A_p(eta 0)",
+                       "h rising, A_p ~constant",
+                       [_part("rho(h)", rho, ">", T["c4_rho"]), _part("A_p spread", spread, "<", T["c4_area_spread"])],
+                       f"rho {_fmt(rho, 2)}, A_p spread {_fmt(spread)} "
+                       f"(h {', '.join(_fmt(x) for x in h_eta)}; A_p {', '.join(_fmt(x) for x in ap_eta)})"))
 
-    # 5 boundary stresses
-    so = [_mean_over(eta[e], "boundary_stress_orthoradial", a0 + 0.5 * (a1 - a0), a1) for e in etas]
-    sr = [_mean_over(eta[e], "boundary_stress_radial", a0 + 0.5 * (a1 - a0), a1) for e in etas]
-    gap = np.array(so) - np.array(sr)
+    # 5 boundary stresses at the snapshot
+    so = np.array([_at(eta[e], "boundary_stress_orthoradial", a1) for e in etas])
+    sr = np.array([_at(eta[e], "boundary_stress_radial", a1) for e in etas])
+    gap = so - sr
     rho_gap = _rho(etas, gap)
-    sr_end = _at(eta[emax], "boundary_stress_radial", a1)
-    ok5 = all(g > 0 for g in gap) and rho_gap > 0.8 and sr_end < 0
-    rows.append(_row(5, "Boundary cells: orthoradial stress stays high, radial falls, the gap grows with eta; "
-                        "radial stress turns compressive at high eta",
-                     "sigma_o - sigma_r (mean over the second half of growth) per eta; sigma_r at A_T end, max eta",
-                     "gap > 0 and rising; sigma_r < 0 at high eta", "all gaps > 0, rho > 0.8, sigma_r(end) < 0",
-                     f"gaps {np.round(gap, 4).tolist()}, sigma_r {sr_end:.4f}", ok5))
+    sr_high = {e: sr[etas.index(e)] for e in high}
+    rows.append(_claim(5, "Boundary cells: orthoradial stress stays high, radial falls, the gap grows with eta; "
+                          "radial stress turns compressive at high eta",
+                       f"sigma_o - sigma_r of boundary cells per eta; sigma_r at high eta ({', '.join(f'{e:g}' for e in high)})",
+                       "gap > 0 and rising; sigma_r < 0 at high eta",
+                       [_part("smallest gap", np.nanmin(gap), ">", 0.0), _part("rho(gap)", rho_gap, ">", T["c5_rho"])]
+                       + [_part(f"sigma_r(eta {e:g})", v, "<", 0.0) for e, v in sr_high.items()],
+                       f"gaps {', '.join(_fmt(x) for x in gap)}; rho {_fmt(rho_gap, 2)}; sigma_r at high eta "
+                       + ", ".join(_fmt(v) for v in sr_high.values())))
 
-    # 6 boundary growth falls with eta; boundary area stops growing
-    gb = [_mean_over(eta[e], "boundary_growth_radial", a0 + 0.5 * (a1 - a0), a1)
-          + _mean_over(eta[e], "boundary_growth_orthoradial", a0 + 0.5 * (a1 - a0), a1) for e in etas]
-    ab = [(_at(eta[e], "area_boundary", a1) - _at(eta[e], "area_boundary", a0)) for e in etas]
+    # 6 boundary growth falls with eta; the boundary area stops growing in the late phase
+    gb = [_at(eta[e], "boundary_growth_radial", a1) + _at(eta[e], "boundary_growth_orthoradial", a1) for e in etas]
+    late = {e: _at(eta[e], "area_boundary", a1) - _at(eta[e], "area_boundary", late0) for e in etas}
     rho_g = _rho(etas, gb)
-    ok6 = rho_g < -0.8 and ab[-1] < 0.25 * ab[0]
-    rows.append(_row(6, "Boundary growth falls with eta and nearly stops; the boundary area stops growing",
-                     "Spearman rho of boundary growth (g_r + g_o, second half) vs eta; boundary area gain at max "
-                     "eta / at eta 0", "falling; ~0 gain", "rho < -0.8 and gain ratio < 0.25",
-                     f"rho {rho_g:.2f}, gain ratio {ab[-1] / ab[0] if ab[0] else float('nan'):.3f}", ok6))
+    ratios = {e: late[e] / late[e0] if late[e0] else float("nan") for e in high}
+    rows.append(_claim(6, "Boundary growth falls with eta and nearly stops; the boundary area stops growing",
+                       f"Spearman rho of boundary growth g_r + g_o vs eta; boundary-area gain over the late phase "
+                       f"(A_T {late0:g}-{a1:g}) at high eta / at eta 0", "falling; ~0 late gain",
+                       [_part("rho(growth)", rho_g, "<", -T["c6_rho"])]
+                       + [_part(f"late gain ratio eta {e:g}", v, "<", T["c6_late_gain_ratio"]) for e, v in ratios.items()],
+                       f"rho {_fmt(rho_g, 2)}; late gain ratio " + ", ".join(f"eta {e:g}: {_fmt(v)}" for e, v in ratios.items())))
 
     # 7 dh/dA and anisotropy rise with eta and saturate
     from .plots.main import anisotropy_points
 
     pts = anisotropy_points(runs["eta"], params).groupby("eta").mean(numeric_only=True).reset_index()
     r1, r2 = _rho(pts["eta"], pts["dh_dA"]), _rho(pts["eta"], pts["stress_anisotropy"])
-    d = pts["dh_dA"].to_numpy()
-    e = pts["eta"].to_numpy()
-    sat = (len(e) >= 3 and (d[-1] - d[-2]) / (e[-1] - e[-2]) < (d[1] - d[0]) / (e[1] - e[0]))
-    rows.append(_row(7, "Height growth rate and boundary stress anisotropy both rise with eta and saturate",
-                     "Spearman rho of dh/dA_T and of the anisotropy vs eta; slope of dh/dA_T in eta, last vs "
-                     "first interval", "rising, saturating", "both rho > 0.8 and last slope < first slope",
-                     f"rho {r1:.2f}, {r2:.2f}; saturating {bool(sat)}", r1 > 0.8 and r2 > 0.8 and sat))
+    d, e = pts["dh_dA"].to_numpy(), pts["eta"].to_numpy()
+    first = (d[1] - d[0]) / (e[1] - e[0]) if len(e) >= 2 else float("nan")
+    last = (d[-1] - d[-2]) / (e[-1] - e[-2]) if len(e) >= 3 else float("nan")
+    rows.append(_claim(7, "Height growth rate and boundary stress anisotropy both rise with eta and saturate",
+                       "Spearman rho of dh/dA_T and of the anisotropy vs eta; slope of dh/dA_T in eta, last interval "
+                       "minus first", "rising, saturating",
+                       [_part("rho(dh/dA_T)", r1, ">", T["c7_rho"]), _part("rho(anisotropy)", r2, ">", T["c7_rho"]),
+                        _part("last - first slope", last - first, "<", 0.0)],
+                       f"rho {_fmt(r1, 2)}, {_fmt(r2, 2)}; slopes first {_fmt(first)}, last {_fmt(last)}"))
 
-    # 8 boundary Gaussian curvature
-    k0 = _mean_over(eta[e0], "boundary_gaussian_curvature", a0 + 0.5 * (a1 - a0), a1)
-    kf_ = _mean_over(eta[efb], "boundary_gaussian_curvature", a0 + 0.5 * (a1 - a0), a1)
-    rows.append(_row(8, "Boundary Gaussian curvature becomes negative (saddle) with feedback; positive without",
-                     f"mean boundary K over the second half of growth, eta {e0:g} and {efb:g}",
-                     "K(eta 0) > 0 > K(feedback)", "K0 > 0 and K_feedback < 0", f"{k0:.4g}, {kf_:.4g}",
-                     k0 > 0 and kf_ < 0))
+    # 8 boundary Gaussian curvature at the snapshot
+    k0 = _at(eta[e0], "boundary_gaussian_curvature", a1)
+    kfb = _at(eta[efb], "boundary_gaussian_curvature", a1)
+    rows.append(_claim(8, "Boundary Gaussian curvature becomes negative (saddle) with feedback; positive without",
+                       f"mean boundary K, eta {e0:g} and {efb:g}", "K(eta 0) > 0 > K(feedback)",
+                       [_part(f"K(eta {e0:g})", k0, ">", 0.0), _part(f"K(eta {efb:g})", kfb, "<", 0.0)],
+                       f"{_fmt(k0)}, {_fmt(kfb)}"))
 
-    # 9 roundness
-    rb = [_at(eta[e], "roundness_boundary", a1) for e in etas]
-    rp = [_at(eta[e], "roundness_primordium", a1) for e in etas]
-    rm = [_at(eta[e], "roundness_meristem", a1) for e in etas]
+    # 9 roundness: the boundary falls, the others stay (relative to the boundary's change)
+    rb = np.array([_at(eta[e], "roundness_boundary", a1) for e in etas])
+    rp = np.array([_at(eta[e], "roundness_primordium", a1) for e in etas])
+    rm = np.array([_at(eta[e], "roundness_meristem", a1) for e in etas])
     rho_b = _rho(etas, rb)
-    sp = max((np.nanmax(x) - np.nanmin(x)) / np.nanmean(x) for x in (rp, rm))
-    rows.append(_row(9, "Boundary cells get less round with eta; primordium and meristem cells do not",
-                     "Spearman rho of boundary roundness vs eta; largest relative spread of primordium and "
-                     "meristem roundness", "boundary falling, others flat", "rho < -0.8 and spread < 0.02",
-                     f"rho {rho_b:.2f}, spread {sp:.4f}", rho_b < -0.8 and sp < 0.02))
+    drop_b = float(np.nanmax(rb) - np.nanmin(rb))
+    rel = max(float(np.nanmax(x) - np.nanmin(x)) for x in (rp, rm)) / drop_b if drop_b > 0 else float("nan")
+    rows.append(_claim(9, "Boundary cells get less round with eta; primordium and meristem cells do not",
+                       "Spearman rho of boundary roundness vs eta; largest range of primordium or meristem roundness "
+                       "over eta / range of the boundary's", "boundary falling, others unchanged",
+                       [_part("rho(R_boundary)", rho_b, "<", -T["c9_rho"]),
+                        _part("others' range / boundary's", rel, "<", T["c9_relative_range"])],
+                       f"rho {_fmt(rho_b, 2)}, relative range {_fmt(rel)}"))
 
     # 10 stiffness modulation at feedback
-    cells = runs.get("cells_eta", [])
-    fb = [r for r in cells if r.eta == efb]
+    fb = [r for r in runs.get("cells_eta", []) if r.eta == efb]
     if fb:
-        c = pd.concat([r.cells for r in fb])
-        b = c[c["region"] == 1]
-        eo = float(b["stiffness_orthoradial"].mean())
-        er = float(b["stiffness_radial"].mean())
+        cc = pd.concat([r.cells for r in fb])
+        b = cc[cc["region"] == 1]
+        eo, er = float(b["stiffness_orthoradial"].mean()), float(b["stiffness_radial"].mean())
         emax_o = float(b.groupby("cell")["stiffness_orthoradial"].mean().max())
-        rows.append(_row(10, "With feedback, boundary stiffness E~ rises orthoradially (up to ~4x) and falls radially",
-                         f"mean E~_o and E~_r of boundary cells over growth, eta {efb:g}; largest per-cell mean E~_o",
-                         "E~_o > 0 (up to ~4), E~_r < 0", "E~_o > 0 and E~_r < 0",
-                         f"{eo:.3g}, {er:.3g}; max {emax_o:.3g}", eo > 0 and er < 0))
+        rows.append(_claim(10, "With feedback, boundary stiffness E~ rises orthoradially (up to ~4x) and falls radially",
+                           f"mean E~_o and E~_r of boundary cells over growth, eta {efb:g}; largest per-cell mean E~_o",
+                           "E~_o > 0 (up to ~4), E~_r < 0",
+                           [_part("E~_o", eo, ">", 0.0), _part("E~_r", er, "<", 0.0)],
+                           f"{_fmt(eo)}, {_fmt(er)}; max {_fmt(emax_o)}", "the ~4x is reported, not tested"))
     else:
-        rows.append(_row(10, "E~ claim", "missing runs", "", "", float("nan"), False, "no cell data"))
+        rows.append(_claim(10, "E~ claim", "missing runs", "", [_part("E~_o", float("nan"), ">", 0.0)], "no cell data"))
 
-    # 11 r_g 4.8 with eta 8 reaches the height r_g 9.6 reaches without feedback
+    # 11 r_g 4.8 with eta 8 reaches the height of the eta-0 run whose fitted r_g is nearest 9.6
     h_fb = _at(eta[efb], "height", a1)
-    hi = _by(runs["equal96"], lambda r: r.rates)
-    h96 = float(np.nanmean([_at(v, "height", a1) for v in hi.values()]))
-    rel = abs(h_fb - h96) / h96
-    rows.append(_row(11, "r_g 4.8 with eta 8 reaches the height r_g 9.6 reaches without feedback (paper h = 1.6)",
-                     "h(A_T end): r_g 4.8 eta 8 vs the r_g 9.6 pairs at eta 0", "equal, h = 1.6",
-                     "relative difference < 0.15", f"{h_fb:.3f} vs {h96:.3f} (rel {rel:.2f})", rel < 0.15,
-                     "the paper's absolute h = 1.6 is reported, not tested"))
+    fits = {k: float(np.nanmean([analysis.growth_ratio(r.summary)["r_g"] for r in v])) for k, v in rg.items()}
+    k_ref = min(fits, key=lambda k: abs(fits[k] - c["rg_reference"]))
+    h_ref = _at(rg[k_ref], "height", a1)
+    rel11 = abs(h_fb - h_ref) / h_ref
+    rows.append(_claim(11, "r_g 4.8 with eta 8 reaches the height r_g 9.6 reaches without feedback (paper h = 1.6)",
+                       f"h: r_g 4.8 eta {efb:g} vs the eta-0 run of fitted r_g nearest {c['rg_reference']:g}",
+                       "equal, h = 1.6", [_part("relative difference", rel11, "<", T["c11_relative_difference"])],
+                       f"{_fmt(h_fb)} vs {_fmt(h_ref)} (kappa_f {k_ref:g}, fitted r_g {_fmt(fits[k_ref])})",
+                       "the paper's absolute h = 1.6 is reported, not tested"))
 
     # 12 Table S2
-    t = table_s2.sort_values("input_ratio")
+    from .tables import table_s2
+
+    t = table_s2(runs["rg"]).sort_values("input_ratio")
     low = t[(t["input_ratio"] >= 1) & (t["input_ratio"] <= 3)]
     track = float(np.nanmax(np.abs(low["r_g"] - low["input_ratio"]) / low["input_ratio"])) if len(low) else np.nan
-    top = float(t["r_g"].iloc[-1])
-    rows.append(_row(12, "Fitted r_g tracks kappa_f/kappa_s up to ~3 and saturates near 10 by ratio 19",
-                     "max relative deviation of r_g from kappa_f/kappa_s for ratios 1..3; r_g at the largest ratio",
-                     "tracks; ~10 at ratio 19", "deviation < 0.2 and r_g(max) < 0.8 x max ratio",
-                     f"{track:.3f}; r_g {top:.2f} at ratio {t['input_ratio'].iloc[-1]:.0f}",
-                     track < 0.2 and top < 0.8 * float(t["input_ratio"].iloc[-1])))
+    top, top_ratio = float(t["r_g"].iloc[-1]), float(t["input_ratio"].iloc[-1])
+    rows.append(_claim(12, "Fitted r_g tracks kappa_f/kappa_s up to ~3 and saturates near 10 by ratio 19",
+                       "largest relative deviation of r_g from kappa_f/kappa_s for ratios 1..3; r_g / ratio at the "
+                       "largest ratio", "tracks; ~10 at ratio 19",
+                       [_part("deviation up to 3", track, "<", T["c12_tracking"]),
+                        _part("r_g / ratio at the top", top / top_ratio, "<", T["c12_saturation"])],
+                       f"{_fmt(track)}; r_g {_fmt(top)} at ratio {top_ratio:g}"))
 
     # 13 bending
     bend = _by(runs["bending"], lambda r: (r.eta, float(r.scene["mechanics"]["mu_b"])))
-    ok13, parts = True, []
-    for e in sorted({k[0] for k in bend}):
-        mus = sorted(k[1] for k in bend if k[0] == e)
-        hs = [_at(bend[(e, m)], "height", a1) for m in mus]
-        rho_m = _rho(mus, hs)
-        parts.append(f"eta {e:g}: rho {rho_m:.2f}")
-        ok13 &= rho_m < -0.8
+    parts13, txt = [], []
     e_set = sorted({k[0] for k in bend})
-    for m in sorted({k[1] for k in bend}):
-        if len(e_set) > 1:
-            ok13 &= _at(bend[(e_set[-1], m)], "height", a1) > _at(bend[(e_set[0], m)], "height", a1)
-    rows.append(_row(13, "Lower bending stiffness gives faster primordium growth; the trend with eta holds",
-                     "Spearman rho of h(A_T end) vs mu_b at each eta; h(eta max) > h(eta 0) at each mu_b",
-                     "falling with mu_b", "rho < -0.8 at each eta and eta trend at each mu_b", "; ".join(parts), ok13))
+    for e_ in e_set:
+        mus = sorted(k[1] for k in bend if k[0] == e_)
+        rho_m = _rho(mus, [_at(bend[(e_, m)], "height", a1) for m in mus])
+        parts13.append(_part(f"rho(h, mu_b) eta {e_:g}", rho_m, "<", -T["c13_rho"]))
+        txt.append(f"eta {e_:g}: rho {_fmt(rho_m, 2)}")
+    if len(e_set) > 1:
+        gain = min(_at(bend[(e_set[-1], m)], "height", a1) - _at(bend[(e_set[0], m)], "height", a1)
+                   for m in sorted({k[1] for k in bend}))
+        parts13.append(_part("smallest h gain with eta", gain, ">", 0.0))
+        txt.append(f"smallest h gain {_fmt(gain)}")
+    rows.append(_claim(13, "Lower bending stiffness gives faster primordium growth; the trend with eta holds",
+                       "Spearman rho of h vs mu_b at each eta; h(eta max) - h(eta 0) at each mu_b",
+                       "falling with mu_b", parts13, "; ".join(txt)))
 
     # 14 trends survive nu = 0.375 and division
-    msgs, ok14 = [], True
+    parts14, msgs = [], []
     for key in ("poisson", "division"):
         by = _by(runs[key], lambda r: r.eta)
         es = list(by)
-        hh = [_at(by[x], "height", a1) for x in es]
-        gg = [_mean_over(by[x], "boundary_stress_orthoradial", a0 + 0.5 * (a1 - a0), a1)
-              - _mean_over(by[x], "boundary_stress_radial", a0 + 0.5 * (a1 - a0), a1) for x in es]
-        r_h, r_s = _rho(es, hh), _rho(es, gg)
-        msgs.append(f"{key}: rho_h {r_h:.2f}, rho_gap {r_s:.2f}")
-        ok14 &= r_h > 0.8 and r_s > 0.8
-    rows.append(_row(14, "The trends of claims 4-6 survive nu = 0.375 and cell division",
-                     "Spearman rho of h and of sigma_o - sigma_r vs eta, Poisson and division runs", "rising",
-                     "all rho > 0.8", "; ".join(msgs), ok14))
+        r_h = _rho(es, [_at(by[x], "height", a1) for x in es])
+        r_s = _rho(es, [_at(by[x], "boundary_stress_orthoradial", a1) - _at(by[x], "boundary_stress_radial", a1)
+                        for x in es])
+        parts14 += [_part(f"{key} rho(h)", r_h, ">", T["c14_rho"]), _part(f"{key} rho(gap)", r_s, ">", T["c14_rho"])]
+        msgs.append(f"{key}: rho_h {_fmt(r_h, 2)}, rho_gap {_fmt(r_s, 2)}")
+    rows.append(_claim(14, "The trends of claims 4-6 survive nu = 0.375 and cell division",
+                       "Spearman rho of h and of sigma_o - sigma_r vs eta, Poisson and division runs", "rising",
+                       parts14, "; ".join(msgs)))
 
-    # 15 wall shrinking
-    w = wall_shrink_change()
-    rows.append(_row(15, "The shape matrix barely changes when a wall shrinks to nothing",
-                     "largest relative change of M's eigenvalues (per area^2) of a hexagon as one wall shrinks to 0",
-                     "barely changes", "< 0.10", w, w < 0.10))
+    # 15 wall shrinking: the shape matrix against a wall-based shape measure
+    w_m, w_wall = wall_shrink_change(), wall_tensor_change()
+    rel15 = w_m / w_wall
+    rows.append(_claim(15, "The shape matrix barely changes when a wall shrinks to nothing",
+                       "relative change of M's eigenvalues (per area^2) of a hexagon as one wall shrinks to 0, over "
+                       "that of the wall-based texture tensor", "barely changes (wall-based measures do)",
+                       [_part("M change / wall-tensor change", rel15, "<", T["c15_relative_change"])],
+                       f"{_fmt(w_m)} / {_fmt(w_wall)} = {_fmt(rel15)}"))
 
     # 16 compression
     resp = compression_response()
-    rising = all(b > a for a, b in zip(resp, resp[1:]))
-    rows.append(_row(16, "Feedback answers compression as tension: growth turns orthogonal to the larger |stress|",
-                     "single cell under biaxial compression: growth along the less-compressed axis minus along "
-                     "the more-compressed axis, eta = 0, 2, 4, 8", "rising with eta", "strictly rising",
-                     ", ".join(f"{x:.3g}" for x in resp), rising))
-    out = pd.DataFrame(rows)
+    step = min(b - a for a, b in zip(resp, resp[1:]))
+    rows.append(_claim(16, "Feedback answers compression as tension: growth turns orthogonal to the larger |stress|",
+                       "single cell under biaxial compression: growth along the less-compressed axis minus along "
+                       "the more-compressed axis, eta = 0, 2, 4, 8", "rising with eta",
+                       [_part("smallest rise", step, ">", 0.0)], ", ".join(_fmt(x) for x in resp)))
+
+    # 17 feedback leaves the fitted growth ratio unchanged
+    rgs = [float(np.nanmean([analysis.growth_ratio(r.summary)["r_g"] for r in eta[e_]])) for e_ in etas]
+    sp17 = (np.nanmax(rgs) - np.nanmin(rgs)) / rgs[0]
+    rows.append(_claim(17, "Feedback leaves the growth rates of primordium and meristem unaffected (r_g fixed)",
+                       "(max - min) of the fitted r_g over eta / r_g(eta 0), r_g 4.8 rates", "r_g fixed",
+                       [_part("r_g spread", sp17, "<", T["c17_rg_spread"])],
+                       f"spread {_fmt(sp17)} (r_g {', '.join(_fmt(x) for x in rgs)})"))
+    return rows
+
+
+def _seeds(runs: dict) -> list[int]:
+    return sorted({int(r.scene["seed"]) for v in runs.values() for r in v})
+
+
+def evaluate(runs: dict, params: dict, table_s2: pd.DataFrame | None = None) -> pd.DataFrame:
+    """All claims at the paper's snapshot (``figures.area_stop``, A_T = 850), judged on the
+    replicate mean, with the value at ``claims.report_area`` (A_T = 800) and the spread of
+    each claim's binding number over the seeds beside it. ``table_s2`` is not needed (the
+    claim recomputes it from the runs, per seed) and kept for the call signature."""
+    a1, a_rep = params["figures"]["area_stop"], params["claims"]["report_area"]
+    main = pd.DataFrame(evaluate_at(runs, params, a1))
+    rep = pd.DataFrame(evaluate_at(runs, params, a_rep))
+    main["measured_report_area"] = rep["measured"].to_numpy()
+    main["pass_report_area"] = rep["pass"].to_numpy()
+    seeds = _seeds(runs)
+    main["seeds"] = len(seeds)
+    if len(seeds) > 1:
+        per = []
+        for s in seeds:
+            sub = {k: [r for r in v if int(r.scene["seed"]) == s] for k, v in runs.items()}
+            rows = pd.DataFrame(evaluate_at(sub, params, a1))
+            per.append(rows.set_index("claim"))
+        # the same binding part in every seed: read it by name
+        vals = []
+        for c_, bind in zip(main["claim"], main["binding"]):
+            v = [p.loc[c_, "value"] if p.loc[c_, "binding"] == bind else np.nan for p in per]
+            vals.append(v)
+        vals = np.array(vals, float)
+        main["value_sd"] = np.nanstd(vals, axis=1, ddof=1) if vals.shape[1] > 1 else 0.0
+        main["value_min"] = np.nanmin(vals, axis=1)
+        main["value_max"] = np.nanmax(vals, axis=1)
+        main["seeds_passing"] = [int(sum(bool(p.loc[c_, "pass"]) for p in per)) for c_ in main["claim"]]
+    else:
+        main["value_sd"], main["value_min"], main["value_max"] = np.nan, main["value"], main["value"]
+        main["seeds_passing"] = main["pass"].astype(int)
     stopped = {k: [r.folder.name for r in v if getattr(r, "stopped_early", False)] for k, v in runs.items()}
     notes = "; ".join(f"{k}: {len(v)} run(s) stopped early" for k, v in stopped.items() if v)
     if notes:
-        out.attrs["stopped"] = notes
-    return out
+        main.attrs["stopped"] = notes
+    return main
 
 
 def to_markdown(claims: pd.DataFrame) -> str:
-    """A short summary: one line per claim with the verdict."""
+    """One line per claim: verdict, the number, the threshold and the margin (rounded), the
+    spread over seeds, and the reading at the report area."""
     n = int(claims["pass"].sum())
-    lines = [f"# Claims of the paper, checked by simulation: {n} of {len(claims)} hold", ""]
+    seeds = int(claims["seeds"].iloc[0]) if "seeds" in claims else 1
+    lines = [f"# Claims of the paper, checked by simulation: {n} of {len(claims)} hold", "",
+             f"Judged on the mean of {seeds} seed(s) at the paper's A_T snapshot; the binding number is the "
+             "test closest to failing, its seed spread is the standard deviation over seeds.", ""]
     if claims.attrs.get("stopped"):
         lines += [f"Runs that stopped before the end of the A_T range: {claims.attrs['stopped']}.", ""]
+    lines += ["| claim | verdict | binding test | number | threshold | margin | seed sd | seeds passing | at report area |",
+              "|---|---|---|---|---|---|---|---|---|"]
     for r in claims.rename(columns={"pass": "passed"}).itertuples(index=False):
         verdict = "holds" if r.passed else "does NOT hold"
-        lines.append(f"{r.claim}. **{verdict}** - {r.statement}. Measured: {r.measured} "
-                     f"(test: {r.test}; paper: {r.paper}).{(' ' + r.note) if r.note else ''}")
+        rep = "holds" if r.pass_report_area else "does not hold"
+        lines.append(f"| {r.claim} | **{verdict}** | {r.binding} {r.op} "
+                     f"| {_fmt(r.value)} | {_fmt(r.threshold)} | {_fmt(r.margin, 2)} | {_fmt(r.value_sd, 2)} "
+                     f"| {r.seeds_passing}/{seeds} | {rep} |")
+    lines += [""]
+    for r in claims.itertuples(index=False):
+        lines.append(f"{r.claim}. {r.statement}. Measured: {r.measured} (test: {r.test}; paper: {r.paper})."
+                     f"{(' ' + r.note) if r.note else ''}")
     return "\n".join(lines) + "\n"

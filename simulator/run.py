@@ -302,8 +302,16 @@ def _progress(enabled: bool):
     return tqdm(unit="step", file=sys.stderr, dynamic_ncols=True)
 
 
+class RunFolderFinished(SimulationError):
+    """The run folder already holds a finished run (``run --force`` replaces it)."""
+
+
+class RunFolderInterrupted(SimulationError):
+    """The run folder holds an interrupted run and ``resume`` was not asked for."""
+
+
 def simulate(scene: Scene, out: str | Path, resume: bool = False, progress: bool | None = None,
-             checkpoint_every: int = 20, keep_partial: bool = False) -> Path:
+             checkpoint_every: int = 20, keep_partial: bool = False, force: bool = False) -> Path:
     """Run a scene into the folder ``out``.
 
     Parameters
@@ -311,10 +319,14 @@ def simulate(scene: Scene, out: str | Path, resume: bool = False, progress: bool
     scene : Scene
         A validated scene (:func:`simulator.scene.load_scene`).
     out : path
-        Run folder; created if needed. An existing complete run is refused unless it is
-        removed first; an interrupted one needs ``resume=True``.
+        Run folder; created if needed. It must be new, empty or a run folder of this
+        simulator (:func:`simulator.io.claim_folder`). An existing finished run is refused
+        unless ``force``; an interrupted one needs ``resume=True`` (or ``force``).
     resume : bool
-        Continue an interrupted run from its last checkpoint.
+        Continue an interrupted run from its last checkpoint, after checking that the
+        status, the checkpoint and every chunk carry this scene's hash. A finished run is
+        left as it is (a clean-up cut short by a kill is finished); a new or empty folder
+        starts a new run.
     progress : bool, optional
         Show a progress bar (default: only when stderr is a terminal).
     checkpoint_every : int
@@ -323,34 +335,76 @@ def simulate(scene: Scene, out: str | Path, resume: bool = False, progress: bool
         If the physics stops the run (a relaxation fails, a cell inverts), write the tables
         of the steps computed so far, mark the run ``stopped`` with the reason in
         ``run.json`` and return normally instead of raising.
+    force : bool
+        Discard the run the folder holds (finished or not; see
+        :func:`simulator.io.remove_run`) and start again. Excludes ``resume``.
 
     Returns
     -------
     Path
         The run folder.
+
+    Raises
+    ------
+    RunFolderFinished
+        The folder holds a finished run (and neither ``resume`` nor ``force`` was given).
+    RunFolderInterrupted
+        The folder holds an interrupted run (and neither ``resume`` nor ``force`` was given).
+    simulator.io.RunFolderError
+        The folder is not ours, is damaged, or was started with another scene.
+    SimulationError
+        The physics stopped the run (unless ``keep_partial``).
     """
-    out = Path(out)
+    if resume and force:
+        raise ValueError("resume and force exclude each other")
+    out = io.claim_folder(out)
     if progress is None:
         progress = sys.stderr.isatty()
+    digest = io.scene_hash(scene)
     with io.RunLock(out):
         status_file = out / "run.json"
         parts = out / "parts"
-        ckpt = parts / "checkpoint.npz"
-        if status_file.exists():
-            st = json.loads(status_file.read_text())
-            if st.get("status") in ("complete", "stopped"):
-                raise SimulationError(f"run folder {str(out)!r} already holds a finished run "
-                                      f"({st['status']}); remove it to rerun")
+        if force:
+            io.remove_run(out)
+        st = io.read_status(out)
+        if st is not None and st["status"] in io.FINISHED:
             if not resume:
-                raise SimulationError(f"run folder {str(out)!r} holds an interrupted run "
-                                      f"(status {st.get('status')}); use --resume to continue it or remove it")
-            if json.loads(st["scene"]) != scene.data:
-                raise SimulationError(f"run folder {str(out)!r} was started with a different scene; cannot resume")
+                raise RunFolderFinished(f"run folder {str(out)!r} already holds a finished run ({st['status']}); "
+                                        f"rerun with --force to replace it, or remove it")
+            if st["scene_hash"] != digest:
+                raise io.RunFolderError(f"run folder {str(out)!r} was started with a different scene; cannot "
+                                        f"resume (it holds a finished run of scene hash {st['scene_hash'][:12]}, "
+                                        f"this scene is {digest[:12]}); rerun with --force to replace it")
+            missing = [t for t in ("tissue", "cells") if not (out / f"{t}.parquet").is_file()]
+            if missing:
+                raise io.RunFolderError(f"run folder {str(out)!r} is marked {st['status']} but has no "
+                                        f"{', '.join(t + '.parquet' for t in missing)}; rerun with --force")
+            io.remove_parts(out)   # a kill during the clean-up of the publish step: finish it
+            return out
+        if not resume and (st is not None or (parts.exists() and any(parts.iterdir()))):
+            why = f"status {st['status']}" if st is not None else "parts/ without run.json"
+            raise RunFolderInterrupted(f"run folder {str(out)!r} holds an interrupted run ({why}); rerun with "
+                                       f"--resume to continue it, or with --force to start again")
+        if st is not None and st["scene_hash"] != digest:
+            raise io.RunFolderError(f"run folder {str(out)!r} was started with a different scene; cannot resume "
+                                    f"(run.json carries scene hash {st['scene_hash'][:12]}, this scene is "
+                                    f"{digest[:12]}); rerun with --force to discard it and start again")
+        found = io.scan_parts(out, digest)
+        tables = [t for t in io.TABLES if (out / f"{t}.parquet").exists()]
+        if st is None and found.empty and tables:
+            raise io.RunFolderError(f"run folder {str(out)!r} holds {', '.join(t + '.parquet' for t in tables)} "
+                                    f"of an earlier run but no run.json; rerun with --force to replace them")
+        io.remove_stale_tmp(out)
+        if found.checkpoint_step is None and not found.empty:
+            io.PartWriter(out, {}).drop_after(-1)   # chunks without a checkpoint: recomputed from step 0
+        start = parts / io.CHECKPOINT if found.checkpoint_step is not None else None
         meta = io.metadata(scene)
-        status = {"status": "running", "scene": scene.to_json(), "version": __version__, "message": ""}
+        status = {"status": "running", "scene": scene.to_json(), "scene_hash": digest, "version": __version__,
+                  "message": ""}
         io.write_json(status_file, status)
         try:
-            short = _loop(scene, out, meta, ckpt if (resume and ckpt.exists()) else None, progress, checkpoint_every)
+            with io.stamp_checkpoints(parts, digest):
+                short = _loop(scene, out, meta, start, progress, checkpoint_every)
         except SimulationError as e:
             if not keep_partial:
                 status.update(status="failed", message=str(e))
@@ -364,14 +418,17 @@ def simulate(scene: Scene, out: str | Path, resume: bool = False, progress: bool
             io.PartWriter(out, meta).consolidate(out)
             status.update(status="stopped", message=str(e))
             io.write_json(status_file, status)
+            io.remove_parts(out)
             return out
         except BaseException as e:  # record why, keep what was written, re-raise
             status.update(status="failed", message=f"{type(e).__name__}: {e}")
             io.write_json(status_file, status)
             raise
-        # a run that ran out of steps before its area target is not complete either
+        # a run that ran out of steps before its area target is not complete either;
+        # the status is the commit point of the publish step: the parts go only after it
         status.update(status="stopped" if short else "complete", message=short)
         io.write_json(status_file, status)
+        io.remove_parts(out)
     return out
 
 
@@ -410,7 +467,8 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         draw = noise_draw(tissue.n_cells, model.law.noise, rng)
         exempt = feedback_exempt_cells(tissue.topology, tissue.fixed, model.law.feedback_exempt)
         A_T = float(geo.area.sum())
-        done = (target is not None and A_T >= target) or tissue.step >= stop["max_steps"]
+        done = ((target is not None and A_T >= target) or tissue.step >= stop["max_steps"]
+                or (stop["max_time"] is not None and tissue.time >= stop["max_time"]))
         dt = _step_size(model, stepper, A_T, target)
         extra, extra_s, rejected, failure, predicted, stop_message = 0, 0.0, 0, "", None, ""
         while True:
@@ -488,6 +546,9 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
     writer.flush(tissue.step)
     writer.consolidate(out)
     if target is not None and A_T < target:
+        if stop["max_time"] is not None and tissue.time >= stop["max_time"]:
+            return (f"reached stop.max_time = {stop['max_time']:g} (step {tissue.step}) at A_T = {A_T:.1f}, "
+                    f"before the target A_T = {target:.1f}")
         return (f"reached stop.max_steps = {stop['max_steps']} at A_T = {A_T:.1f}, "
                 f"before the target A_T = {target:.1f}")
     return ""

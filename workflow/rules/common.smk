@@ -4,49 +4,81 @@ Every grid of config/config.yaml is expanded into *points* (a dict of the swept
 parameters). All points of all grids, times the replicate seeds, form one Paramspace, so a
 run is computed once and shared by every figure that needs it; editing one grid value adds
 or removes exactly that run and what depends on it.
+
+A point also names its model *variant* (``variants.study`` of the config: scene overrides
+laid over ``base``). The paper grids run the default variant; the variant study runs its
+own (smaller) grids under every variant. A variant that only changes who is exempt from
+the feedback is the default at eta = 0, and shares those runs.
 """
 import copy
 
 import pandas as pd
 from snakemake.utils import Paramspace
 
-PARAMS = ["kappa_f", "kappa_s", "eta", "mu_b", "lam", "division", "seed"]
+def merge_dicts(base, over):
+    """Nested merge of scene mappings (``over`` wins)."""
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        out[k] = merge_dicts(out.get(k, {}), v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+PARAMS = ["variant", "kappa_f", "kappa_s", "eta", "mu_b", "lam", "division", "seed"]
 SCENE = config["scene"]
 RUNS_DIR = f"results/runs/{SCENE}"
+VARIANTS = config["variants"]["study"]
+DEFAULT_VARIANT = config["variants"]["default"]
 
 
-def _point(**kw):
-    p = {k: config["defaults"][k] for k in PARAMS if k != "seed"}
+def _exempt_only(variant):
+    """True if a variant differs from the default only in growth.feedback_exempt."""
+    a, b = VARIANTS[variant], VARIANTS[DEFAULT_VARIANT]
+    keys = set(a) | set(b)
+    if keys - {"growth"}:
+        return False
+    ga, gb = a.get("growth", {}), b.get("growth", {})
+    return all(ga.get(k) == gb.get(k) for k in (set(ga) | set(gb)) - {"feedback_exempt"})
+
+
+def _point(variant=None, **kw):
+    p = {k: config["defaults"][k] for k in PARAMS if k not in ("seed", "variant")}
     p.update(kw)
+    variant = DEFAULT_VARIANT if variant is None else variant
+    if float(p["eta"]) == 0 and _exempt_only(variant):
+        variant = DEFAULT_VARIANT     # no feedback: the exemption changes nothing
+    p["variant"] = variant
     p["division"] = int(bool(p["division"]))
     for k in ("kappa_f", "kappa_s", "eta", "mu_b", "lam"):
         p[k] = round(float(p[k]), 10)
     return p
 
 
-def _sets():
-    g = config["grids"]
+def _sets(g, variant=None):
+    _point_v = lambda **kw: _point(variant, **kw)
     sets = {}
     rg = g["rg_sweep"]
-    sets["rg_sweep"] = [_point(kappa_f=kf, kappa_s=rg["kappa_s"], eta=0.0) for kf in rg["kappa_f"]]
+    sets["rg_sweep"] = [_point_v(kappa_f=kf, kappa_s=rg["kappa_s"], eta=0.0) for kf in rg["kappa_f"]]
     for name, (kf, ks) in g["eta_sweep"]["rates"].items():
-        sets[f"eta_{name}"] = [_point(kappa_f=kf, kappa_s=ks, eta=e) for e in g["eta_sweep"]["eta"]]
+        sets[f"eta_{name}"] = [_point_v(kappa_f=kf, kappa_s=ks, eta=e) for e in g["eta_sweep"]["eta"]]
     for name, pairs in g["equal_rg"].items():
-        sets[f"equal_{name}"] = [_point(kappa_f=kf, kappa_s=ks, eta=0.0) for kf, ks in pairs]
-    sets["bending"] = [_point(mu_b=mb, eta=e) for e in g["bending"]["eta"] for mb in g["bending"]["mu_b"]]
+        sets[f"equal_{name}"] = [_point_v(kappa_f=kf, kappa_s=ks, eta=0.0) for kf, ks in pairs]
+    sets["bending"] = [_point_v(mu_b=mb, eta=e) for e in g["bending"]["eta"] for mb in g["bending"]["mu_b"]]
     nu = g["poisson"]["nu"]
-    mu = config["base"].get("mechanics", {}).get("mu", 1.0)
+    mu = merge_dicts(config["base"], VARIANTS[variant or DEFAULT_VARIANT]).get("mechanics", {}).get("mu", 1.0)
     lam = 2.0 * mu * nu / (1.0 - nu)
-    sets["poisson"] = [_point(lam=lam, eta=e) for e in g["poisson"]["eta"]]
-    sets["division"] = [_point(division=True, eta=e) for e in g["division"]["eta"]]
+    sets["poisson"] = [_point_v(lam=lam, eta=e) for e in g["poisson"]["eta"]]
+    sets["division"] = [_point_v(division=True, eta=e) for e in g["division"]["eta"]]
     k = g["uniform"]["kappa"]
-    sets["uniform"] = [_point(kappa_f=k, kappa_s=k, eta=0.0)]
+    sets["uniform"] = [_point_v(kappa_f=k, kappa_s=k, eta=0.0)]
     return sets
 
 
 SEEDS = [config["seed"] + r for r in range(config["replicates"])]
-SETS = _sets()
+SETS = _sets(config["grids"])
+VSEEDS = [config["seed"] + r for r in range(config["variants"]["replicates"])]
+VSETS = {v: _sets(config["variants"]["grids"], v) for v in VARIANTS}
 _rows = [dict(p, seed=s) for pts in SETS.values() for p in pts for s in SEEDS]
+_rows += [dict(p, seed=s) for sets in VSETS.values() for pts in sets.values() for p in pts for s in VSEEDS]
 RUNSPACE = Paramspace(pd.DataFrame(_rows, columns=PARAMS).drop_duplicates().reset_index(drop=True),
                       filename_params="*")
 RUN_PATTERN = f"{RUNS_DIR}/{RUNSPACE.wildcard_pattern}"
@@ -54,6 +86,7 @@ RUN_PATTERN = f"{RUNS_DIR}/{RUNSPACE.wildcard_pattern}"
 
 wildcard_constraints:
     **{p: r"[^_/]+" for p in PARAMS},
+    study_variant=r"[^_/]+",
 
 
 def run_dir(point, seed):
@@ -68,10 +101,15 @@ def set_files(name, filename):
     return [f"{run_dir(p, s)}/{filename}" for p in SETS[name] for s in SEEDS]
 
 
+def variant_files(variant, name, filename):
+    """Files of every point of a grid of the variant study, under one variant."""
+    return [f"{run_dir(p, s)}/{filename}" for p in VSETS[variant][name] for s in VSEEDS]
+
+
 def scene_for(wildcards):
     """The complete scene of one run: the base keys plus its point's parameters."""
     inst = RUNSPACE.instance(wildcards)
-    scene = copy.deepcopy(config["base"])
+    scene = merge_dicts(config["base"], VARIANTS[inst["variant"]])
     scene["name"] = f"{SCENE}-{RUNSPACE.wildcard_pattern.format(**wildcards)}"
     scene["seed"] = int(inst["seed"])
     growth = scene.setdefault("growth", {})
@@ -80,6 +118,9 @@ def scene_for(wildcards):
     mech.update(mu_b=float(inst["mu_b"]), lam=float(inst["lam"]))
     scene["division"] = {"enabled": bool(int(inst["division"])),
                          "area_factor": float(config["grids"]["division"]["area_factor"])}
+    if inst["variant"] != DEFAULT_VARIANT:
+        stop = scene.setdefault("stop", {})
+        stop.update(config["variants"].get("stop", {}))
     return scene
 
 
@@ -92,15 +133,8 @@ def figure_inputs(needs):
     return {name: [f for fn in files for f in set_files(name, fn)] for name, files in needs.items()}
 
 
-def merge_dicts(base, over):
-    """Nested merge of scene mappings (``over`` wins)."""
-    out = copy.deepcopy(base)
-    for k, v in over.items():
-        out[k] = merge_dicts(out.get(k, {}), v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-    return out
-
-
 def figure_params():
     """The settings every figure, table and claim script receives."""
     return {"figures": config["figures"], "sets": SETS, "seeds": SEEDS,
-            "grids": config["grids"], "defaults": config["defaults"]}
+            "grids": config["grids"], "defaults": config["defaults"], "claims": config["claims"],
+            "variants": config["variants"]}

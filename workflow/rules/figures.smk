@@ -37,6 +37,8 @@ FIGURES = {
     "varyPoissonRatio": {"poisson": SUMMARY},
     "cellDistorted2d": {},
     "cellDistorted3d": {"eta_rg4.8": SHAPES},
+    # ours
+    "lockedFraction": {"eta_rg4.8": SUMMARY},
 }
 
 
@@ -66,10 +68,28 @@ for _label, _needs in FIGURES.items():
             "../scripts/figure.py"
 
 
+rule fig_feedbackGrowthVariants:
+    input:
+        **figure_inputs({"eta_rg4.8": SUMMARY}),
+        eta_none=variant_files("none", "eta_rg4.8", "summary.parquet"),
+    output:
+        pdf="results/figures/feedbackGrowthVariants.pdf",
+        png=report("results/figures/feedbackGrowthVariants.png", caption="../report/fig_feedbackGrowthVariants.rst",
+                   category="Variants"),
+        data="results/figures/feedbackGrowthVariants.data.csv",
+    params:
+        label="feedbackGrowthVariants",
+        settings=figure_params(),
+    log:
+        "logs/figures/feedbackGrowthVariants.log",
+    localrule: True
+    script:
+        "../scripts/figure.py"
+
+
 rule claims:
     input:
         eta=set_files("eta_rg4.8", "summary.parquet"),
-        eta94=set_files("eta_rg9.4", "summary.parquet"),
         rg=set_files("rg_sweep", "summary.parquet"),
         equal96=set_files("equal_rg9.6", "summary.parquet"),
         equal48=set_files("equal_rg4.8", "summary.parquet"),

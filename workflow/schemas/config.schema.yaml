@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: config/config.yaml of the pipeline (see config/README.md)
 type: object
 additionalProperties: false
-required: [scene, seed, replicates, base, defaults, grids, figures, verification]
+required: [scene, seed, replicates, base, defaults, grids, figures, verification, variants, claims]
 definitions:
   rate: {type: number, minimum: 0}
   pair: {type: array, items: {$ref: "#/definitions/rate"}, minItems: 2, maxItems: 2}
@@ -76,6 +76,41 @@ properties:
         required: [kappa]
         properties:
           kappa: {type: number, exclusiveMinimum: 0}
+  variants:
+    type: object
+    additionalProperties: false
+    required: [default, study, replicates, grids]
+    properties:
+      default: {type: string, pattern: "^[A-Za-z0-9.-]+$"}
+      study:
+        type: object
+        minProperties: 1
+        propertyNames: {pattern: "^[A-Za-z0-9.-]+$"}
+        additionalProperties: {type: object}
+      replicates: {type: integer, minimum: 1, maximum: 100}
+      stop: {type: object}
+      grids: {type: object, description: "the keys of `grids`; eta_sweep.rates needs only rg4.8"}
+  claims:
+    type: object
+    additionalProperties: false
+    required: [report_area, late_phase, high_feedback_eta, rg_reference, thresholds]
+    properties:
+      report_area: {type: number, exclusiveMinimum: 0}
+      late_phase: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2, maxItems: 2}
+      high_feedback_eta: {type: array, items: {type: number, minimum: 0}, minItems: 1}
+      rg_reference: {type: number, exclusiveMinimum: 0}
+      thresholds:
+        type: object
+        required: [c1_relative_bulge, c2_rho, c3_curve_difference, c4_rho, c4_area_spread, c5_rho, c6_rho,
+                   c6_late_gain_ratio, c7_rho, c9_rho, c9_relative_range, c11_relative_difference, c12_tracking,
+                   c12_saturation, c13_rho, c14_rho, c15_relative_change, c17_rg_spread]
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [value, reason]
+          properties:
+            value: {type: number}
+            reason: {type: string, minLength: 10}
   figures:
     type: object
     additionalProperties: false

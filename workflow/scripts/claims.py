@@ -1,15 +1,13 @@
 """The claims table and its Markdown summary (simulator.claims.evaluate)."""
 import sys
 
-import pandas as pd
-
 from simulator import io
 from simulator.claims import evaluate, to_markdown
 from simulator.plots import load_runs
 
 log = sys.stderr = open(snakemake.log[0], "w")   # kept open: a traceback lands in the log
-names = ["eta", "eta94", "rg", "equal96", "equal48", "bending", "poisson", "division", "uniform", "cells_eta"]
+names = ["eta", "rg", "equal96", "equal48", "bending", "poisson", "division", "uniform", "cells_eta"]
 runs = {k: load_runs(list(snakemake.input[k])) for k in names}
-claims = evaluate(runs, snakemake.params.settings, pd.read_csv(snakemake.input.table_s2))
+claims = evaluate(runs, snakemake.params.settings)
 io.write_csv(snakemake.output.csv, claims)
 io.write_text(snakemake.output.md, to_markdown(claims))

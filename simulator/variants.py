@@ -1,0 +1,108 @@
+"""The model-variant study: one claims table per variant, gathered into a claims matrix.
+
+A variant is a set of scene keys the paper leaves open (config ``variants.study``). The
+matrix has one row per (claim, variant) with the verdict, the binding number, its
+threshold and margin, and per variant how its runs ended and how much of the tissue locked.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from . import analysis
+
+
+def run_table(runs) -> pd.DataFrame:
+    """One row per run: parameters, status, end area and time, fitted r_g, locking at the end.
+
+    Parameters
+    ----------
+    runs : list of RunData
+    """
+    rows = []
+    for r in runs:
+        s = r.summary
+        fit = analysis.growth_ratio(s) if len(s) > 2 else {"r_g": np.nan}
+        last = s.iloc[-1]
+        rows.append({"run": r.folder.name, "eta": r.eta, "kappa_f": r.rates[0], "kappa_s": r.rates[1],
+                     "status": r.status.get("status", "?"), "message": r.status.get("message", ""),
+                     "steps": int(last["step"]), "time": float(last["time"]),
+                     "final_area_total": float(last["area_total"]), "r_g": float(fit["r_g"]),
+                     **{c: float(last[c]) for c in s.columns if c.startswith("locked_")}})
+    return pd.DataFrame(rows)
+
+
+def claims_matrix(claims: dict[str, pd.DataFrame], runs: dict[str, pd.DataFrame]) -> pd.DataFrame:
+    """Long table claim x variant.
+
+    Parameters
+    ----------
+    claims : dict variant -> claims table (:func:`simulator.claims.evaluate`)
+    runs : dict variant -> run table (:func:`run_table`)
+    """
+    out = []
+    for v, c in claims.items():
+        rt = runs[v]
+        stopped = int((rt["status"] != "complete").sum())
+        d = c[["claim", "statement", "binding", "op", "value", "threshold", "margin", "pass", "measured"]].copy()
+        d.insert(0, "variant", v)
+        d["runs"] = len(rt)
+        d["runs_not_complete"] = stopped
+        out.append(d)
+    return pd.concat(out, ignore_index=True)
+
+
+def matrix_markdown(m: pd.DataFrame, default: str) -> str:
+    """Claims x variants as a Markdown table: verdict and binding number per cell."""
+    variants = list(dict.fromkeys(m["variant"]))
+    lines = [f"# Claims under each model variant (default: {default})", "",
+             "Each cell: holds / fails, the binding number and its threshold.", "",
+             "| claim | " + " | ".join(variants) + " |", "|---|" + "---|" * len(variants)]
+    for claim, g in m.groupby("claim", sort=True):
+        g = g.set_index("variant")
+        cells = []
+        for v in variants:
+            r = g.loc[v]
+            num = "nan" if not np.isfinite(r["value"]) else f"{r['value']:.3g}"
+            cells.append(f"{'holds' if r['pass'] else 'fails'} ({r['binding']} {num} {r['op']} {r['threshold']:.3g})")
+        lines.append(f"| {claim} | " + " | ".join(cells) + " |")
+    tot = m.groupby("variant")["pass"].sum()
+    lines.append("| **holding** | " + " | ".join(f"**{int(tot[v])} / {int((m['variant'] == v).sum())}**" for v in variants) + " |")
+    runs = m.groupby("variant")[["runs", "runs_not_complete"]].first()
+    lines.append("| runs not complete | " + " | ".join(f"{int(runs.loc[v, 'runs_not_complete'])} of {int(runs.loc[v, 'runs'])}"
+                                                   for v in variants) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def render_matrix(m: pd.DataFrame, png: str, default: str) -> None:
+    """Heat map: claims (rows) x variants (columns), coloured by the signed margin relative
+    to the threshold (blue holds, red fails), the verdict written in each cell."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    variants = list(dict.fromkeys(m["variant"]))
+    claims = sorted(m["claim"].unique())
+    rel = np.full((len(claims), len(variants)), np.nan)
+    ok = np.zeros_like(rel, dtype=bool)
+    for i, c in enumerate(claims):
+        for j, v in enumerate(variants):
+            r = m[(m["claim"] == c) & (m["variant"] == v)].iloc[0]
+            rel[i, j] = np.clip(r["margin"] / max(abs(r["threshold"]), 0.1), -1, 1) if np.isfinite(r["margin"]) else -1
+            ok[i, j] = bool(r["pass"])
+    fig, ax = plt.subplots(figsize=(1.2 + 1.05 * len(variants), 0.8 + 0.32 * len(claims)))
+    im = ax.imshow(rel, cmap="RdBu", vmin=-1, vmax=1, aspect="auto")
+    for i in range(len(claims)):
+        for j in range(len(variants)):
+            ax.text(j, i, "holds" if ok[i, j] else "fails", ha="center", va="center", fontsize=6,
+                    color="k" if abs(rel[i, j]) < 0.6 else "w")
+    ax.set_xticks(range(len(variants)), [v + ("\n(default)" if v == default else "") for v in variants], fontsize=7)
+    ax.set_yticks(range(len(claims)), [f"claim {c}" for c in claims], fontsize=7)
+    tot = ok.sum(axis=0)
+    ax.set_title("claims by model variant: " + ", ".join(f"{v} {t}/{len(claims)}" for v, t in zip(variants, tot)),
+                 fontsize=7)
+    fig.colorbar(im, ax=ax, label="margin / |threshold| (clipped to +-1)", shrink=0.8)
+    fig.tight_layout()
+    fig.savefig(png, dpi=160, metadata={"Software": None})
+    plt.close(fig)

@@ -1,0 +1,66 @@
+"""The model-variant study: the claims under every variant of `variants.study`, a claims
+matrix (claim x variant) and its heat map, and the supplementary figures of ours that
+compare the variants (locking against A_T, fig:feedbackGrowth under both exemptions)."""
+
+CLAIM_SETS = {"eta": "eta_rg4.8", "rg": "rg_sweep", "equal96": "equal_rg9.6", "equal48": "equal_rg4.8",
+              "bending": "bending", "poisson": "poisson", "division": "division", "uniform": "uniform"}
+
+
+def variant_claim_inputs(wildcards):
+    v = wildcards.study_variant
+    files = {k: variant_files(v, s, "summary.parquet") for k, s in CLAIM_SETS.items()}
+    files["cells_eta"] = variant_files(v, "eta_rg4.8", "cells.parquet")
+    return files
+
+
+rule variant_claims:
+    input:
+        unpack(variant_claim_inputs),
+    output:
+        csv="results/variants/{study_variant}/claims.csv",
+        md="results/variants/{study_variant}/claims.md",
+    params:
+        settings=figure_params(),
+    log:
+        "logs/variants/{study_variant}/claims.log",
+    localrule: True
+    script:
+        "../scripts/claims.py"
+
+
+rule variant_runs:
+    """Status, end point and locking of every run of the variant study."""
+    input:
+        lambda w: [f for s in CLAIM_SETS.values() for f in variant_files(w.study_variant, s, "summary.parquet")],
+    output:
+        "results/variants/{study_variant}/runs.csv",
+    log:
+        "logs/variants/{study_variant}/runs.log",
+    localrule: True
+    script:
+        "../scripts/variant_runs.py"
+
+
+rule variants_matrix:
+    input:
+        claims=expand("results/variants/{v}/claims.csv", v=list(VARIANTS)),
+        runs=expand("results/variants/{v}/runs.csv", v=list(VARIANTS)),
+    output:
+        csv=report("results/variants/claims_matrix.csv", caption="../report/claims_matrix.rst", category="Variants"),
+        md="results/variants/claims_matrix.md",
+        png=report("results/variants/claims_matrix.png", caption="../report/claims_matrix.rst", category="Variants"),
+    params:
+        variants=list(VARIANTS),
+        default=DEFAULT_VARIANT,
+    log:
+        "logs/variants/matrix.log",
+    localrule: True
+    script:
+        "../scripts/variants_matrix.py"
+
+
+rule variants:
+    input:
+        rules.variants_matrix.output,
+        "results/figures/lockedFraction.png",
+        "results/figures/feedbackGrowthVariants.png",

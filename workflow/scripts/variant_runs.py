@@ -1,0 +1,9 @@
+"""One row per run of a variant: status, end point, locking (simulator.variants.run_table)."""
+import sys
+
+from simulator import io
+from simulator.plots import load_runs
+from simulator.variants import run_table
+
+log = sys.stderr = open(snakemake.log[0], "w")   # kept open: a traceback lands in the log
+io.write_csv(snakemake.output[0], run_table(load_runs(list(snakemake.input))))

@@ -1,0 +1,15 @@
+"""Claims matrix (claim x variant) and its heat map (simulator.variants)."""
+import sys
+
+import pandas as pd
+
+from simulator import io
+from simulator.variants import claims_matrix, matrix_markdown, render_matrix
+
+log = sys.stderr = open(snakemake.log[0], "w")   # kept open: a traceback lands in the log
+claims = {v: pd.read_csv(f) for v, f in zip(snakemake.params.variants, snakemake.input.claims)}
+runs = {v: pd.read_csv(f) for v, f in zip(snakemake.params.variants, snakemake.input.runs)}
+m = claims_matrix(claims, runs)
+io.write_csv(snakemake.output.csv, m)
+io.write_text(snakemake.output.md, matrix_markdown(m, snakemake.params.default))
+render_matrix(m, snakemake.output.png, snakemake.params.default)
