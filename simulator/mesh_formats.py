@@ -1,0 +1,640 @@
+"""Cell meshes from the files users have: OBJ, PLY (MorphoGraphX's too), legacy VTK, VTU and VTP.
+
+:func:`read_mesh` picks the reader from the file suffix and returns a :class:`CellMesh`:
+the vertices, a :class:`~simulator.tissue.Topology` of cell polygons (counter-clockwise seen
+from outside when the file's faces are) and one integer ``label`` per cell. Two kinds of
+file are told apart by their faces:
+
+polygon meshes
+    Every face is one cell: OBJ, a PLY with a face list, MorphoGraphX's "Cellular mesh"
+    (faces ``list int int vertex_index`` and ``int label``), our ``export`` files, VTK
+    polygons. The label is the face's ``label`` property or cell data when the file has one
+    (one face per label), else the face number + 1.
+labelled triangle meshes
+    MorphoGraphX's segmented "Triangle mesh": every face is a triangle carrying a ``label``
+    (PLY face property or VTK cell data ``label``), and the triangles of one label together
+    make one cell. Triangles with a label <= 0 (MorphoGraphX: 0 unsegmented, -1 wall) belong
+    to no cell and are dropped. The cell polygon is the outline of its triangles (which must
+    form one disc); the triangles themselves are kept (:attr:`CellMesh.triangles`) and
+    :func:`measure_cells` measures the cell on them.
+
+:func:`measure_cells` gives one row per cell: ``label``, area, perimeter, roundness, the
+shape matrix M (second moment of area in the cell's plane: trace, determinant, the two
+eigenvalues, anisotropy), mean and Gaussian curvature and whether the cell touches the
+mesh border. On a labelled triangle mesh the area is the sum of the cell's triangle areas,
+which is how MorphoGraphX computes ``Geometry/Area`` (the shared real meristem's cell graphs
+are reproduced within 7e-6 relative, the precision of their float32 numbers), and M, the
+centroid and the normal are integrated over the same triangles; on a polygon mesh they are
+those of the simulator (:func:`simulator.measure.cell_geometry`, the centroid fan).
+
+PLY files are read with plyfile (ASCII and binary, every element and property, face order
+kept; meshio 5.3 reads none of MorphoGraphX's PLY files). MorphoGraphX writes property names
+with spaces (``/Cell Axis curv10microns`` in its cell graphs), which the PLY grammar does not
+allow: :func:`read_ply_elements` joins such names with ``_`` before parsing. VTK XML PolyData
+(``.vtp``, which meshio 5.3 does not read) is parsed here: ASCII, inline binary and appended
+(raw or base64) arrays, UInt32 or UInt64 headers, zlib compression. Legacy ``.vtk`` and
+``.vtu`` go through meshio.
+
+Every failure is a :class:`simulator.obj.MeshError` whose one-line message names the file and
+what is wrong with it.
+"""
+from __future__ import annotations
+
+import base64
+import io as _io
+import re
+import xml.etree.ElementTree as ET
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import geometry
+from .obj import MAX_VERTICES, MeshError, read_obj
+from .tissue import Topology
+
+#: file suffixes :func:`read_mesh` reads
+SUFFIXES = (".obj", ".ply", ".vtk", ".vtu", ".vtp")
+POLYGONS = "polygons"
+LABELLED_TRIANGLES = "labelled triangles"
+
+
+@dataclass(frozen=True)
+class CellMesh:
+    """Cells of a surface mesh.
+
+    Attributes
+    ----------
+    vertices : ndarray (n_vertices, 3)
+    topology : Topology
+        One polygon per cell (for a labelled triangle mesh: the outline of its triangles;
+        the cells' interior vertices are then corners of no polygon).
+    labels : ndarray of int64 (n_cells,)
+        The file's label of every cell (face number + 1 when the file has none).
+    kind : str
+        :data:`POLYGONS` or :data:`LABELLED_TRIANGLES`.
+    triangles : ndarray (n_triangles, 3) or None
+        Labelled triangle meshes: the triangles kept (label > 0).
+    triangle_cell : ndarray (n_triangles,) or None
+        The cell (row of ``labels``) of every kept triangle.
+    dropped_triangles : int
+        Triangles with a label <= 0, which belong to no cell.
+    source : Path
+    """
+
+    vertices: np.ndarray
+    topology: Topology
+    labels: np.ndarray
+    kind: str
+    source: Path
+    triangles: np.ndarray | None = None
+    triangle_cell: np.ndarray | None = None
+    dropped_triangles: int = 0
+
+    @property
+    def n_cells(self) -> int:
+        return self.topology.n_cells
+
+
+# ---------------------------------------------------------------------------------------
+# Reading
+# ---------------------------------------------------------------------------------------
+def read_mesh(path: str | Path) -> CellMesh:
+    """Read the cells of a mesh file; the reader is chosen by the suffix (:data:`SUFFIXES`).
+
+    Raises
+    ------
+    MeshError
+        The file is missing, of an unknown suffix, unreadable, or its mesh is not a valid
+        cell mesh; the message names the file and the problem.
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in SUFFIXES:
+        raise MeshError(f"{path}: unknown mesh format {path.suffix or '(no suffix)'!r}; "
+                        f"readable: {', '.join(SUFFIXES)}")
+    if not path.is_file():
+        raise MeshError(f"mesh file {str(path)!r} does not exist")
+    if suffix == ".obj":
+        X, topo = read_obj(path)
+        return CellMesh(X, topo, np.arange(1, topo.n_cells + 1, dtype=np.int64), POLYGONS, path)
+    if suffix == ".ply":
+        return read_ply(path)
+    if suffix == ".vtp":
+        return read_vtp(path)
+    return read_vtk(path)
+
+
+def read_ply_elements(path: str | Path):
+    """Parse a PLY file (ASCII or binary) with plyfile; property names may contain spaces.
+
+    Returns
+    -------
+    plyfile.PlyData
+        Names with spaces are joined with ``_`` (``/Cell Axis curv10microns`` becomes
+        ``/Cell_Axis_curv10microns``).
+    """
+    import plyfile
+
+    path = Path(path)
+    if not path.is_file():
+        raise MeshError(f"mesh file {str(path)!r} does not exist")
+    data = path.read_bytes()
+    m = re.search(rb"end_header\r?\n", data[:1 << 20])
+    if not data.startswith(b"ply") or m is None:
+        raise MeshError(f"{path}: not a PLY file (no 'ply' magic line or no 'end_header')")
+    try:
+        head = data[:m.start()].decode("ascii")
+    except UnicodeDecodeError:
+        raise MeshError(f"{path}: the PLY header is not ASCII text") from None
+    lines = []
+    for line in head.replace("\r\n", "\n").split("\n"):
+        t = line.split()
+        if t and t[0] == "property":
+            n = 4 if len(t) > 1 and t[1] == "list" else 2
+            if len(t) > n + 1:
+                line = " ".join(t[:n] + ["_".join(t[n:])])
+        lines.append(line)
+    fixed = ("\n".join(lines).rstrip("\n") + "\nend_header\n").encode("ascii")
+    try:
+        return plyfile.PlyData.read(_io.BytesIO(fixed + data[m.end():]))
+    except Exception as e:   # plyfile raises its own parse errors, ValueError, IndexError...
+        msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise MeshError(f"{path}: not a readable PLY file ({msg})") from None
+
+
+def read_ply(path: str | Path) -> CellMesh:
+    """Read a PLY polygon mesh or labelled triangle mesh (see the module notes)."""
+    path = Path(path)
+    ply = read_ply_elements(path)
+    names = [e.name for e in ply.elements]
+    if "vertex" not in names:
+        raise MeshError(f"{path}: no 'vertex' element (elements: {names})")
+    if "face" not in names:
+        raise MeshError(f"{path}: no 'face' element (elements: {names}); a cell graph or point cloud "
+                        "has no cells to measure")
+    v = ply["vertex"].data
+    missing = [c for c in "xyz" if c not in (v.dtype.names or ())]
+    if missing:
+        raise MeshError(f"{path}: the vertices have no {'/'.join(missing)} coordinate")
+    X = np.stack([np.asarray(v[c], dtype=np.float64) for c in "xyz"], axis=1)
+    f = ply["face"].data
+    fnames = f.dtype.names or ()
+    key = next((k for k in ("vertex_index", "vertex_indices") if k in fnames), None)
+    if key is None:
+        raise MeshError(f"{path}: the faces have no 'vertex_index' or 'vertex_indices' list")
+    faces = [np.asarray(p, dtype=np.int64).ravel() for p in f[key]]
+    labels = np.asarray(f["label"], dtype=np.int64) if "label" in fnames else None
+    return cell_mesh(path, X, faces, labels)
+
+
+def read_vtk(path: str | Path) -> CellMesh:
+    """Read a legacy ``.vtk`` or a ``.vtu`` file through meshio (polygons, triangles, quads)."""
+    import meshio
+
+    path = Path(path)
+    try:
+        m = meshio.read(path)
+    except Exception as e:
+        msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise MeshError(f"{path}: not a readable VTK file ({msg})") from None
+    faces, labels, has_label = [], [], "label" in m.cell_data
+    for i, block in enumerate(m.cells):
+        if block.type not in ("triangle", "quad") and not block.type.startswith("polygon"):
+            raise MeshError(f"{path}: cells of type {block.type!r}; only surface polygons (triangle, "
+                            "quad, polygon) make cells")
+        faces += [np.asarray(c, dtype=np.int64) for c in block.data]
+        if has_label:
+            labels.append(np.asarray(m.cell_data["label"][i]).reshape(-1))
+    X = np.asarray(m.points, dtype=np.float64)
+    if X.ndim != 2 or X.shape[1] not in (2, 3):
+        raise MeshError(f"{path}: points are not 2D or 3D coordinates")
+    if X.shape[1] == 2:
+        X = np.column_stack([X, np.zeros(len(X))])
+    lab = np.concatenate(labels).astype(np.int64) if has_label and labels else None
+    return cell_mesh(path, X, faces, lab)
+
+
+# ---- VTK XML PolyData -------------------------------------------------------------------
+_VTK_DTYPES = {"Float64": "f8", "Float32": "f4", "Int64": "i8", "Int32": "i4", "Int16": "i2", "Int8": "i1",
+               "UInt64": "u8", "UInt32": "u4", "UInt16": "u2", "UInt8": "u1"}
+
+
+class _VtpDecoder:
+    def __init__(self, path: Path, root: ET.Element, appended: bytes | None, appended_encoding: str):
+        self.path = path
+        self.order = "<" if root.get("byte_order", "LittleEndian") == "LittleEndian" else ">"
+        self.header = np.dtype(self.order + _VTK_DTYPES.get(root.get("header_type", "UInt32"), "u4"))
+        comp = root.get("compressor", "")
+        if comp and comp != "vtkZLibDataCompressor":
+            raise MeshError(f"{path}: compressor {comp!r} is not supported (only vtkZLibDataCompressor)")
+        self.zlib = bool(comp)
+        self.appended, self.appended_encoding = appended, appended_encoding
+
+    def _b64_header(self, text: bytes, words: int) -> tuple[np.ndarray, int]:
+        n_bytes = words * self.header.itemsize
+        n_chars = 4 * -(-n_bytes // 3)
+        return np.frombuffer(base64.b64decode(text[:n_chars])[:n_bytes], self.header), n_chars
+
+    def _inflate(self, blocks: bytes, head: np.ndarray) -> bytes:
+        nb = int(head[0])
+        sizes = head[3:3 + nb].astype(np.int64)
+        out, pos = [], 0
+        for s in sizes:
+            out.append(zlib.decompress(blocks[pos:pos + s]))
+            pos += s
+        return b"".join(out)
+
+    def _from_base64(self, text: bytes) -> bytes:
+        hs = self.header.itemsize
+        if self.zlib:
+            first, _ = self._b64_header(text, 1)
+            head, n = self._b64_header(text, 3 + int(first[0]))
+            return self._inflate(base64.b64decode(text[n:]), head)
+        head, n = self._b64_header(text, 1)
+        if text[n - 1:n] == b"=":        # header and data encoded separately (VTK's own writer)
+            return base64.b64decode(text[n:])[:int(head[0])]
+        return base64.b64decode(text)[hs:hs + int(head[0])]   # encoded together
+
+    def _from_raw(self, raw: bytes) -> bytes:
+        hs = self.header.itemsize
+        if self.zlib:
+            nb = int(np.frombuffer(raw[:hs], self.header)[0])
+            head = np.frombuffer(raw[:(3 + nb) * hs], self.header)
+            return self._inflate(raw[(3 + nb) * hs:], head)
+        n = int(np.frombuffer(raw[:hs], self.header)[0])
+        return raw[hs:hs + n]
+
+    def array(self, el: ET.Element) -> np.ndarray:
+        name = el.get("Name", "?")
+        t = el.get("type")
+        if t not in _VTK_DTYPES:
+            raise MeshError(f"{self.path}: DataArray {name!r} has unsupported type {t!r}")
+        dt = np.dtype(self.order + _VTK_DTYPES[t])
+        comps = int(el.get("NumberOfComponents", "1"))
+        fmt = el.get("format", "ascii")
+        if fmt == "ascii":
+            a = np.array((el.text or "").split(), dtype=np.float64 if dt.kind == "f" else np.int64)
+        elif fmt == "binary":
+            raw = self._from_base64(re.sub(rb"\s+", b"", (el.text or "").encode("ascii")))
+            a = np.frombuffer(raw[:len(raw) // dt.itemsize * dt.itemsize], dt)
+        elif fmt == "appended":
+            if self.appended is None:
+                raise MeshError(f"{self.path}: DataArray {name!r} is appended but the file has no AppendedData")
+            off = int(el.get("offset", "0"))
+            blob = self.appended[off:]
+            if self.appended_encoding == "base64":
+                blob = re.sub(rb"\s+", b"", blob)
+                raw = self._from_base64(blob)
+            else:
+                raw = self._from_raw(blob)
+            a = np.frombuffer(raw[:len(raw) // dt.itemsize * dt.itemsize], dt)
+        else:
+            raise MeshError(f"{self.path}: DataArray {name!r} has unknown format {fmt!r}")
+        return a.reshape(-1, comps) if comps > 1 else a
+
+
+def read_vtp(path: str | Path) -> CellMesh:
+    """Read a VTK XML PolyData file (``Polys``; a ``label`` cell array gives the labels)."""
+    path = Path(path)
+    data = path.read_bytes()
+    appended, enc = None, "raw"
+    i = data.find(b"<AppendedData")
+    if i >= 0:
+        j = data.find(b">", i)
+        enc_m = re.search(rb'encoding="(\w+)"', data[i:j])
+        enc = enc_m.group(1).decode() if enc_m else "raw"
+        start = data.find(b"_", j) + 1
+        end = data.rfind(b"</AppendedData>")
+        appended = data[start:end if end > start else len(data)]
+        if enc == "base64":   # offsets count base64 characters from the '_'
+            appended = appended.rstrip()
+        data = data[:i] + b"</VTKFile>"
+    try:
+        root = ET.fromstring(data)
+    except ET.ParseError as e:
+        raise MeshError(f"{path}: not a readable VTK XML file ({e})") from None
+    if root.tag != "VTKFile" or root.get("type") != "PolyData":
+        raise MeshError(f"{path}: not a VTK PolyData file (VTKFile type={root.get('type')!r})")
+    dec = _VtpDecoder(path, root, appended, enc)
+    pieces = root.findall("./PolyData/Piece")
+    if len(pieces) != 1:
+        raise MeshError(f"{path}: {len(pieces)} pieces; one piece expected")
+    piece = pieces[0]
+    n_pts = int(piece.get("NumberOfPoints", "0"))
+    n_before = int(piece.get("NumberOfVerts", "0")) + int(piece.get("NumberOfLines", "0"))
+    if int(piece.get("NumberOfStrips", "0")):
+        raise MeshError(f"{path}: triangle strips are not supported; save the surface as polygons")
+    try:
+        pts = piece.find("./Points/DataArray")
+        polys = {a.get("Name"): a for a in piece.findall("./Polys/DataArray")}
+        if pts is None or "connectivity" not in polys or "offsets" not in polys:
+            raise MeshError(f"{path}: the piece has no Points or no Polys connectivity/offsets")
+        X = np.asarray(dec.array(pts), dtype=np.float64).reshape(-1, 3)
+        conn = np.asarray(dec.array(polys["connectivity"]), dtype=np.int64)
+        offs = np.asarray(dec.array(polys["offsets"]), dtype=np.int64)
+        lab_el = next((a for a in piece.findall("./CellData/DataArray") if a.get("Name") == "label"), None)
+        labels = None
+        if lab_el is not None:
+            labels = np.asarray(dec.array(lab_el)).reshape(-1)
+    except (ValueError, TypeError, zlib.error, base64.binascii.Error) as e:
+        raise MeshError(f"{path}: damaged data array ({type(e).__name__}: {e})") from None
+    if len(X) != n_pts:
+        raise MeshError(f"{path}: {len(X)} points read, the piece declares {n_pts}")
+    if len(offs) and (np.any(np.diff(np.r_[0, offs]) < 0) or offs[-1] != len(conn)):
+        raise MeshError(f"{path}: Polys offsets do not match the connectivity ({len(conn)} entries)")
+    faces = np.split(conn, offs[:-1]) if len(offs) else []
+    if labels is not None:
+        labels = labels[n_before:n_before + len(faces)]
+        if len(labels) != len(faces):
+            raise MeshError(f"{path}: cell array 'label' has {len(labels)} values for {len(faces)} polygons")
+        if labels.dtype.kind == "f":
+            if not np.all(np.isfinite(labels)) or np.any(labels != np.round(labels)):
+                raise MeshError(f"{path}: cell array 'label' holds non-integer values")
+        labels = labels.astype(np.int64)
+    return cell_mesh(path, X, faces, labels)
+
+
+# ---------------------------------------------------------------------------------------
+# Faces -> cells
+# ---------------------------------------------------------------------------------------
+def cell_mesh(path: str | Path, X: np.ndarray, faces, labels: np.ndarray | None = None) -> CellMesh:
+    """Check faces and build the cells (see the module notes for the two kinds).
+
+    Parameters
+    ----------
+    path : path
+        Named in the error messages.
+    X : ndarray (n, 3)
+    faces : list of int arrays
+        Vertex indices of every face (0-based).
+    labels : ndarray of int (n_faces,), optional
+        Face labels.
+    """
+    path = Path(path)
+    X = np.asarray(X, dtype=np.float64)
+    n = len(X)
+    if n > MAX_VERTICES:
+        raise MeshError(f"{path}: more than {MAX_VERTICES} vertices")
+    if not len(faces):
+        raise MeshError(f"{path}: the mesh has no faces")
+    bad = np.nonzero(~np.isfinite(X).all(axis=1) | (np.abs(X) > 1e100).any(axis=1))[0]
+    if len(bad):
+        raise MeshError(f"{path}: vertex {bad[0]} has a coordinate that is not finite or beyond 1e100")
+    sides = np.array([len(f) for f in faces])
+    if np.any(sides < 3):
+        k = int(np.argmax(sides < 3))
+        raise MeshError(f"{path}: face {k} has {sides[k]} vertices; a face needs at least 3")
+    flat = np.concatenate(faces)
+    if flat.min() < 0 or flat.max() >= n:
+        k = int(np.searchsorted(np.cumsum(sides), np.argmax((flat < 0) | (flat >= n)), side="right"))
+        raise MeshError(f"{path}: face {k} has a vertex index out of range (the file has {n} vertices)")
+    for k, f in enumerate(faces):
+        if len(np.unique(f)) != len(f):
+            raise MeshError(f"{path}: face {k} repeats a vertex")
+    if labels is not None:
+        labels = np.asarray(labels, dtype=np.int64).reshape(-1)
+        if len(labels) != len(faces):
+            raise MeshError(f"{path}: {len(labels)} face labels for {len(faces)} faces")
+        if len(np.unique(labels)) < len(labels):
+            if np.any(sides != 3):
+                raise MeshError(f"{path}: face labels repeat on faces that are not all triangles; a labelled "
+                                "mesh (MorphoGraphX) has triangles whose label names their cell")
+            return _labelled_triangles(path, X, np.stack(faces).astype(np.int64), labels)
+    topo = Topology.from_polygons(faces, n)
+    _check_manifold(path, topo.fan_a, topo.fan_b, topo.fan_cell, "face")
+    area = geometry._norm(geometry.vector_area(X, topo))
+    _check_area(path, X, area, "face")
+    lab = labels if labels is not None else np.arange(1, topo.n_cells + 1, dtype=np.int64)
+    return CellMesh(X, topo, lab, POLYGONS, path)
+
+
+def _check_area(path, X, area, what):
+    scale = max(float(np.ptp(X, axis=0).max()), 1e-300) ** 2
+    bad = np.nonzero(area <= 1e-14 * scale)[0]
+    if len(bad):
+        raise MeshError(f"{path}: {what} {bad[0]} is degenerate (zero area)")
+
+
+def _check_manifold(path, a, b, owner, what) -> None:
+    """Edges a->b of faces ``owner``: refuse non-manifold edges and inconsistent orientation."""
+    directed = np.stack([a, b], axis=1)
+    und = np.sort(directed, axis=1)
+    _, inv, ucount = np.unique(und, axis=0, return_inverse=True, return_counts=True)
+    inv = inv.reshape(-1)
+    if np.any(ucount > 2):
+        e = und[np.argmax(ucount[inv])]
+        raise MeshError(f"{path}: non-manifold mesh: the edge {e[0]}-{e[1]} is shared by {ucount.max()} "
+                        f"{what}s (at most 2 allowed)")
+    _, dinv, dcount = np.unique(directed, axis=0, return_inverse=True, return_counts=True)
+    dinv = dinv.reshape(-1)
+    if np.any(dcount > 1):
+        t = np.nonzero(dcount[dinv] > 1)[0][:2]
+        e = directed[t[0]]
+        raise MeshError(f"{path}: {what}s {owner[t[0]]} and {owner[t[1]]} are oriented inconsistently "
+                        f"(both run along edge {e[0]}->{e[1]})")
+
+
+def _labelled_triangles(path: Path, X, tris, labels) -> CellMesh:
+    keep = labels > 0
+    dropped = int((~keep).sum())
+    tris, labels = tris[keep], labels[keep]
+    if not len(tris):
+        raise MeshError(f"{path}: every triangle has a label <= 0 (no cell)")
+    A = 0.5 * geometry._norm(np.cross(X[tris[:, 1]] - X[tris[:, 0]], X[tris[:, 2]] - X[tris[:, 0]]))
+    _check_area(path, X, A, "triangle")
+    ids, tcell = np.unique(labels, return_inverse=True)
+    tcell = tcell.reshape(-1)
+    a = tris.reshape(-1)
+    b = tris[:, [1, 2, 0]].reshape(-1)
+    owner = np.repeat(np.arange(len(tris)), 3)
+    _check_manifold(path, a, b, owner, "triangle")
+    # an edge is on a cell's outline unless it is shared by two triangles of the same cell
+    ecell = tcell[owner]
+    _, inv, cnt = np.unique(np.sort(np.stack([a, b], axis=1), axis=1), axis=0, return_inverse=True,
+                            return_counts=True)
+    inv = inv.reshape(-1)
+    lo = np.full(len(cnt), np.iinfo(np.int64).max)
+    hi = np.full(len(cnt), -1)
+    np.minimum.at(lo, inv, ecell)
+    np.maximum.at(hi, inv, ecell)
+    outline = ~((cnt == 2) & (lo == hi))[inv]
+    oa, ob, oc = a[outline], b[outline], ecell[outline]
+    order = np.argsort(oc, kind="stable")
+    oa, ob, oc = oa[order], ob[order], oc[order]
+    bounds = np.searchsorted(oc, np.arange(len(ids) + 1))
+    polygons = []
+    for c in range(len(ids)):
+        sa, sb = oa[bounds[c]:bounds[c + 1]], ob[bounds[c]:bounds[c + 1]]
+        polygons.append(_chain(path, int(ids[c]), sa, sb, int(np.sum(tcell == c))))
+    topo = Topology.from_polygons(polygons, len(X))
+    return CellMesh(X, topo, ids.astype(np.int64), LABELLED_TRIANGLES, path, tris, tcell, dropped)
+
+
+def _chain(path, label, sa, sb, n_tri) -> np.ndarray:
+    """The outline a->b edges of one cell as one closed loop of vertex indices."""
+    if len(sa) < 3:
+        raise MeshError(f"{path}: label {label}: its {n_tri} triangle(s) have no outline (a closed surface?)")
+    nxt = {}
+    for x, y in zip(sa.tolist(), sb.tolist()):
+        if x in nxt:
+            raise MeshError(f"{path}: label {label}: its triangles touch themselves at vertex {x}; "
+                            "a cell must be one disc")
+        nxt[x] = y
+    start = sa[0].item()
+    loop, v = [start], nxt[start]
+    while v != start:
+        if v not in nxt or len(loop) > len(sa):
+            raise MeshError(f"{path}: label {label}: its outline is not closed")
+        loop.append(v)
+        v = nxt[v]
+    if len(loop) != len(sa):
+        raise MeshError(f"{path}: label {label}: its triangles have {len(sa)} outline edges but one loop holds "
+                        f"{len(loop)} (a hole or several pieces); a cell must be one disc")
+    return np.array(loop, dtype=np.int64)
+
+
+# ---------------------------------------------------------------------------------------
+# Measuring
+# ---------------------------------------------------------------------------------------
+def triangle_curvature(X: np.ndarray, tris: np.ndarray, mixed_area: str = "meyer"):
+    """Mean and Gaussian curvature at every vertex of a triangle mesh.
+
+    The cotangent Laplace-Beltrami operator with Meyer et al.'s mixed (Voronoi/obtuse) areas
+    or barycentric areas: ``H = |sum cot (x_i - x_j)| / (4 A_i)``, ``K = (2 pi - sum of angles)
+    / A_i``, as :func:`simulator.geometry.curvature` on the centroid fans.
+
+    Returns
+    -------
+    H, K, A : ndarray (n_vertices,)
+        Unsigned mean curvature, Gaussian curvature and mixed area (NaN and 0 at vertices of
+        no triangle).
+    """
+    n = len(X)
+    y = [X[tris[:, j]] for j in range(3)]
+    u = [y[(j + 1) % 3] - y[j] for j in range(3)]
+    v = [y[(j + 2) % 3] - y[j] for j in range(3)]
+    dots = np.stack([np.einsum("ij,ij->i", u[j], v[j]) for j in range(3)], axis=1)
+    s = geometry._norm(np.cross(u[0], v[0]))
+    cot = dots / s[:, None]
+    sq = np.stack([np.einsum("ij,ij->i", u[(j + 1) % 3], u[(j + 1) % 3]) for j in range(3)], axis=1)
+    lap = np.zeros((n, 3))
+    for j in range(3):
+        np.add.at(lap, tris[:, j], -(cot[:, (j + 2) % 3, None] * u[j] + cot[:, (j + 1) % 3, None] * v[j]))
+    if mixed_area == "meyer":
+        obtuse = dots < 0
+        case = np.where(obtuse.any(axis=1), 1 + np.argmax(obtuse, axis=1), 0)
+        vor = np.stack([(sq[:, (j + 2) % 3] * cot[:, (j + 2) % 3] + sq[:, (j + 1) % 3] * cot[:, (j + 1) % 3]) / 8.0
+                        for j in range(3)], axis=1)
+        obt = np.where(np.arange(3)[None, :] == (case - 1)[:, None], 0.5, 0.25) * (0.5 * s)[:, None]
+        part = np.where((case > 0)[:, None], obt, vor)
+    elif mixed_area == "barycentric":
+        part = np.repeat((s / 6.0)[:, None], 3, axis=1)
+    else:
+        raise ValueError(f"mixed_area must be 'meyer' or 'barycentric', got {mixed_area!r}")
+    area = sum(np.bincount(tris[:, j], weights=part[:, j], minlength=n) for j in range(3))
+    ang = np.arctan2(s[:, None], dots)
+    total = sum(np.bincount(tris[:, j], weights=ang[:, j], minlength=n) for j in range(3))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        H = geometry._norm(lap) / (4.0 * area)
+        K = (2.0 * np.pi - total) / area
+    return H, K, area
+
+
+def _border_cells(topo: Topology, border_edges: np.ndarray) -> np.ndarray:
+    """Cells with a polygon edge among ``border_edges`` (sorted (k, 2) vertex pairs)."""
+    e = np.sort(np.stack([topo.fan_a, topo.fan_b], axis=1), axis=1)
+    n = topo.n_vertices
+    hit = np.isin(e[:, 0] * n + e[:, 1], border_edges[:, 0] * n + border_edges[:, 1])
+    return np.bincount(topo.fan_cell[hit], minlength=topo.n_cells) > 0
+
+
+def _open_edges(a, b) -> np.ndarray:
+    und = np.sort(np.stack([a, b], axis=1), axis=1)
+    uniq, cnt = np.unique(und, axis=0, return_counts=True)
+    return uniq[cnt == 1]
+
+
+def measure_cells(mesh: CellMesh, mixed_area: str = "meyer") -> tuple[dict[str, np.ndarray], float]:
+    """One row per cell and the enclosed volume.
+
+    Parameters
+    ----------
+    mesh : CellMesh
+    mixed_area : {"meyer", "barycentric"}
+        Node areas of the discrete curvature.
+
+    Returns
+    -------
+    columns : dict of ndarray (n_cells,)
+        ``label``, ``cell`` (row number), ``sides`` (outline vertices), ``area``,
+        ``perimeter`` (outline length), ``roundness`` (``2 sqrt(pi A) / perimeter``),
+        ``M_trace``, ``M_det``, ``M_major``, ``M_minor`` (eigenvalues of the shape matrix in
+        the cell's plane, length^4), ``shape_anisotropy`` ((major - minor) / (major + minor)),
+        ``mean_curvature`` (unsigned), ``gaussian_curvature`` (both the mean over the
+        cell's vertices, with its centroid node on a polygon mesh), ``centroid_x/y/z``,
+        ``border`` (the cell has an edge on the mesh's open border, where the discrete
+        curvature is not meaningful).
+    volume : float
+        Signed volume of the cone from the origin over the cells (positive outwards; only
+        meaningful for a closed surface).
+    """
+    X, topo = mesh.vertices, mesh.topology
+    perim = geometry.perimeter(X, topo)
+    if mesh.kind == LABELLED_TRIANGLES:
+        T, tc = mesh.triangles, mesh.triangle_cell
+        nc = topo.n_cells
+        p = [X[T[:, j]] for j in range(3)]
+        vec = 0.5 * np.cross(p[1] - p[0], p[2] - p[0])
+        ta = geometry._norm(vec)
+        area = np.bincount(tc, weights=ta, minlength=nc)
+        N = np.stack([np.bincount(tc, weights=vec[:, i], minlength=nc) for i in range(3)], axis=1)
+        normal = N / geometry._norm(N)[:, None]
+        mid = (p[0] + p[1] + p[2]) / 3.0
+        C = np.stack([np.bincount(tc, weights=ta * mid[:, i], minlength=nc) for i in range(3)], axis=1) / area[:, None]
+        r = [q - C[tc] for q in p]
+        s = r[0] + r[1] + r[2]
+        S3 = sum(np.einsum("ti,tj->tij", q, q) for q in r) + np.einsum("ti,tj->tij", s, s)
+        S = np.zeros((nc, 3, 3))
+        np.add.at(S, tc, (ta / 12.0)[:, None, None] * S3)
+        P = np.eye(3) - np.einsum("ci,cj->cij", normal, normal)
+        M = P @ S @ P
+        tr = np.einsum("cii->c", M)
+        dev = M - 0.5 * tr[:, None, None] * P
+        gap = np.sqrt(2.0 * np.einsum("cij,cij->c", dev, dev))
+        eigs = np.stack([0.5 * (tr + gap), 0.5 * (tr - gap)], axis=1)
+        Hv, Kv, _ = triangle_curvature(X, T, mixed_area)
+        # mean over the distinct vertices of each cell's triangles
+        pairs = np.unique(np.stack([np.repeat(tc, 3), T.reshape(-1)], axis=1), axis=0)
+        cnt = np.bincount(pairs[:, 0], minlength=nc)
+        H = np.bincount(pairs[:, 0], weights=Hv[pairs[:, 1]], minlength=nc) / cnt
+        K = np.bincount(pairs[:, 0], weights=Kv[pairs[:, 1]], minlength=nc) / cnt
+        border = _border_cells(topo, _open_edges(T.reshape(-1), T[:, [1, 2, 0]].reshape(-1)))
+        volume = float(np.einsum("ij,ij->", p[0], np.cross(p[1], p[2])) / 6.0)
+    else:
+        from . import measure
+
+        geo = measure.cell_geometry(X, topo, mixed_area)
+        area, C, eigs = geo.area, geo.centroid, geo.shape_eigs
+        H, K = geo.mean_curvature, geo.gaussian_curvature
+        border = _border_cells(topo, _open_edges(topo.fan_a, topo.fan_b))
+        volume = geometry.volume(X, C, topo)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        aniso = (eigs[:, 0] - eigs[:, 1]) / (eigs[:, 0] + eigs[:, 1])
+    cols = {
+        "label": np.asarray(mesh.labels, dtype=np.int64),
+        "cell": np.arange(topo.n_cells, dtype=np.int64),
+        "sides": topo.sides.astype(np.int64),
+        "area": area, "perimeter": perim,
+        "roundness": geometry.roundness(area, perim),
+        "M_trace": eigs.sum(axis=1),
+        "M_det": eigs[:, 0] * eigs[:, 1],
+        "M_major": eigs[:, 0], "M_minor": eigs[:, 1],
+        "shape_anisotropy": aniso,
+        "mean_curvature": H,
+        "gaussian_curvature": K,
+        "centroid_x": C[:, 0], "centroid_y": C[:, 1], "centroid_z": C[:, 2],
+        "border": border,
+    }
+    return cols, volume
