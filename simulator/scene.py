@@ -422,8 +422,12 @@ def _check_semantics(d: dict, source: str) -> None:
 def load_scene(path: str | Path) -> Scene:
     """Read and validate a scene YAML file."""
     path = Path(path)
-    if not path.is_file():
+    if path.is_dir():
+        raise SceneError(f"scene path {str(path)!r} is a folder, not a scene file")
+    if not path.exists():
         raise SceneError(f"scene file {str(path)!r} does not exist")
+    if not path.is_file():
+        raise SceneError(f"scene path {str(path)!r} is not a regular file")
     try:
         text = path.read_text()
     except UnicodeDecodeError:
