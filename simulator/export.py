@@ -1,4 +1,4 @@
-"""Export a run folder for ParaView (VTK XML PolyData + PVD) or MorphoGraphX (PLY).
+"""Export a run folder for ParaView (VTK XML PolyData + PVD) or MorphoGraphX (PLY, Cellular mesh).
 
 A run folder (:mod:`simulator.io`) keeps the cell polygons (``faces.parquet``) and the vertex
 positions (``vertices.parquet``) at the steps its scene saves (``output.vertices_every`` and
@@ -9,8 +9,9 @@ for every saved step (or one), the tissue as polygon cells carrying the per-cell
 ``vtp``
     ``tissue_<step>.vtp``, one VTK XML PolyData file per step (cells as ``Polys`` of any
     number of sides, cell data, the ``fixed`` flag as point data, ``step`` and ``time`` as
-    field data), and ``tissue.pvd``, the ParaView collection with ``timestep`` = step (written
-    when all saved steps are exported). meshio 5.3 writes no ``.vtp``, so the XML is written
+    field data), and ``tissue.pvd``, the ParaView collection with ``timestep`` = the growth
+    time of the step (column ``time`` of ``tissue.parquet``; Heun steps are unequal, so the
+    step index is not a time axis; written when all saved steps are exported). meshio 5.3 writes no ``.vtp``, so the XML is written
     here with :mod:`xml.etree` (base64 binary, little-endian, UInt64 headers; or ASCII).
 ``ply``
     ``tissue_<step>.ply``, ASCII PLY (float64 numbers in shortest round-trip form, exact on
@@ -19,6 +20,15 @@ for every saved step (or one), the tissue as polygon cells carrying the per-cell
     does not read face properties, so the file is written here; faces are sorted by number
     of sides (stable), which is the order in which meshio's ASCII reader returns them, and the
     ``cell`` property gives each face's cell id.
+``mgx-ply``
+    ``cellmesh_<step>.ply``, the layout of MorphoGraphX 2.0's own "Cellular mesh" export
+    (``cellMesh_meristem_T0.ply`` of the shared real meristem): ASCII, vertex ``float x, y,
+    z, signal``, face ``list int int vertex_index`` and ``int label`` (cell + 1: MorphoGraphX
+    keeps 0 for "no cell"), one polygon face per cell in cell order, the comment line
+    ``Cellular mesh`` second as MorphoGraphX writes it. ``signal`` is 0. Lengths in cell
+    sides (the simulator's unit) or, with ``unit="um"``, in micrometres at ``scale``
+    micrometres per cell side. Coordinates are float32 as in MorphoGraphX's files (written
+    in shortest round-trip form, so that they read back exactly as float32).
 
 Every file is written atomically (temporary name, fsync, rename), like the run tables.
 """
@@ -35,7 +45,9 @@ import pyarrow.parquet as pq
 
 from . import io
 
-FORMATS = ("vtp", "ply")
+FORMATS = ("vtp", "ply", "mgx-ply")
+#: length units of ``mgx-ply``: the simulator's cell sides, or micrometres (needs a scale)
+UNITS = ("side", "um")
 
 #: (name in the exported file, columns of ``cells.parquet``); a 3-column entry is a 3-vector
 CELL_FIELDS: tuple[tuple[str, tuple[str, ...]], ...] = (
@@ -349,6 +361,60 @@ def write_ply(path: str | Path, points, polygons, cell_data=None, point_data=Non
     return Path(path)
 
 
+def _f32(a: np.ndarray) -> list[str]:
+    """Shortest decimal strings that read back as the same float32 values."""
+    return [str(x) for x in np.asarray(a, dtype=np.float32)]
+
+
+def mgx_ply_text(points: np.ndarray, polygons, labels=None, signal=None, comments=()) -> str:
+    """ASCII PLY in MorphoGraphX's "Cellular mesh" layout (see the module notes).
+
+    Parameters
+    ----------
+    points : ndarray (n, 3)
+        Vertex positions in the unit wanted in the file.
+    polygons : list of int arrays
+        One face per cell, counter-clockwise seen from outside.
+    labels : ndarray of int (n_cells,), optional
+        Face labels; default cell + 1.
+    signal : ndarray (n,), optional
+        Vertex signal; default 0.
+    comments : sequence of str
+        Extra comment lines, after ``Exported from ...`` and ``Cellular mesh``.
+    """
+    from .provenance import provenance
+
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    polygons = [np.asarray(p, dtype=np.int64) for p in polygons]
+    labels = (np.arange(1, len(polygons) + 1) if labels is None else np.asarray(labels)).astype(np.int64)
+    signal = np.zeros(len(points)) if signal is None else np.asarray(signal, dtype=np.float64)
+    if len(labels) != len(polygons):
+        raise ValueError(f"{len(labels)} labels for {len(polygons)} polygons")
+    if len(signal) != len(points):
+        raise ValueError(f"{len(signal)} signal values for {len(points)} vertices")
+    if not np.all(np.isfinite(points)) or np.abs(points).max(initial=0) > np.finfo(np.float32).max:
+        raise ValueError("vertex coordinates must be finite and within float32 range")
+    pv = provenance()
+    head = ["ply", "format ascii 1.0",
+            f"comment Exported from plantdev-py {pv['version']} {pv['commit'][:12]}"
+            + (" dirty" if pv["dirty"] else ""),
+            "comment Cellular mesh"] + [f"comment {c}" for c in comments]
+    head += [f"element vertex {len(points)}"] + [f"property float {k}" for k in ("x", "y", "z", "signal")]
+    head += [f"element face {len(polygons)}", "property list int int vertex_index", "property int label",
+             "end_header"]
+    cols = [_f32(points[:, i]) for i in range(3)] + [_f32(signal)]
+    lines = head + [" ".join(row) for row in zip(*cols)]
+    for p, lab in zip(polygons, labels.tolist()):
+        lines.append(" ".join([str(len(p)), *map(str, p.tolist()), str(lab)]))
+    return "\n".join(lines) + "\n"
+
+
+def write_mgx_ply(path: str | Path, points, polygons, labels=None, signal=None, comments=()) -> Path:
+    """Write a MorphoGraphX "Cellular mesh" ``.ply`` atomically (see :func:`mgx_ply_text`)."""
+    _write_bytes(Path(path), mgx_ply_text(points, polygons, labels, signal, comments).encode("ascii"))
+    return Path(path)
+
+
 def _write_bytes(path: Path, data: bytes) -> None:
     umask = os.umask(0)
     os.umask(umask)
@@ -364,24 +430,48 @@ def _write_bytes(path: Path, data: bytes) -> None:
 # The whole run
 # ---------------------------------------------------------------------------------------
 def frame_file(fmt: str, step: int) -> str:
+    if fmt == "mgx-ply":
+        return f"cellmesh_{step:06d}.ply"
     return f"tissue_{step:06d}.{fmt}"
 
 
+def _length_scale(fmt: str, unit: str, scale: float | None) -> float:
+    """Micrometres (or 1) per cell side for ``unit``; refuses a unit or scale that does not apply."""
+    if unit not in UNITS:
+        raise ExportError(f"unknown length unit {unit!r}; allowed: {list(UNITS)}")
+    if fmt != "mgx-ply" and (unit != "side" or scale is not None):
+        raise ExportError(f"--unit and --scale apply to --format mgx-ply only (got --format {fmt})")
+    if unit == "side":
+        if scale is not None:
+            raise ExportError("--scale needs --unit um (lengths in cell sides are not scaled)")
+        return 1.0
+    if scale is None:
+        raise ExportError("--unit um needs --scale, the micrometres per cell side (the shared real "
+                          "meristem's median cell area, 24 um^2, is that of a regular hexagon of side 3.0 um)")
+    if not np.isfinite(scale) or scale <= 0 or scale > 1e30:
+        raise ExportError(f"--scale must be a positive finite number of micrometres per cell side, got {scale!r}")
+    return float(scale)
+
+
 def export_run(run_dir: str | Path, fmt: str = "vtp", step: int | None = None, out: str | Path | None = None,
-               binary: bool = True) -> list[Path]:
+               binary: bool = True, unit: str = "side", scale: float | None = None) -> list[Path]:
     """Export the saved steps of a run folder (or ``step`` only) into ``out``.
 
     Parameters
     ----------
     run_dir : path
         A finished (or stopped) run folder.
-    fmt : {"vtp", "ply"}
+    fmt : {"vtp", "ply", "mgx-ply"}
     step : int, optional
         One saved step; default all. The ``.pvd`` index is written only for all steps.
     out : path, optional
         Folder to write (created); default ``<run_dir>/export``.
     binary : bool
         ``vtp`` only: base64 binary arrays (default) or ASCII.
+    unit : {"side", "um"}
+        ``mgx-ply`` only: lengths in cell sides (default) or micrometres.
+    scale : float, optional
+        ``mgx-ply`` with ``unit="um"``: micrometres per cell side (required there).
 
     Returns
     -------
@@ -390,6 +480,7 @@ def export_run(run_dir: str | Path, fmt: str = "vtp", step: int | None = None, o
     """
     if fmt not in FORMATS:
         raise ExportError(f"unknown export format {fmt!r}; allowed: {list(FORMATS)}")
+    um_per_side = _length_scale(fmt, unit, scale)
     run = Path(run_dir)
     frames = load_frames(run, step)
     out = Path(out) if out is not None else run / "export"
@@ -398,7 +489,13 @@ def export_run(run_dir: str | Path, fmt: str = "vtp", step: int | None = None, o
     written = []
     for fr in frames:
         path = out / frame_file(fmt, fr.step)
-        if fmt == "vtp":
+        if fmt == "mgx-ply":
+            unit_text = ("cell sides" if unit == "side"
+                         else f"micrometres ({um_per_side!r} um per cell side)")
+            write_mgx_ply(path, fr.points * um_per_side, fr.polygons,
+                          comments=[f"plantdev-py run {run.name} step {fr.step} time {fr.time!r}",
+                                    f"lengths in {unit_text}; label = cell + 1; signal = 0"])
+        elif fmt == "vtp":
             write_vtp(path, fr.points, fr.polygons, fr.cell_data, {"fixed": fr.fixed.astype(np.uint8)},
                       {"step": np.array([fr.step], np.int64), "time": np.array([fr.time])}, binary)
         else:
@@ -408,5 +505,5 @@ def export_run(run_dir: str | Path, fmt: str = "vtp", step: int | None = None, o
                                 "'label' = cell + 1"])
         written.append(path)
     if fmt == "vtp" and step is None:
-        written.append(write_pvd(out / "tissue.pvd", [(fr.step, frame_file("vtp", fr.step)) for fr in frames]))
+        written.append(write_pvd(out / "tissue.pvd", [(fr.time, frame_file("vtp", fr.step)) for fr in frames]))
     return written

@@ -125,10 +125,11 @@ def test_vtp_matches_the_tables(run_dir, tmp_path, capsys, ascii_):
     assert steps == [0, 2, 4]
     pvd = ET.parse(out / "tissue.pvd").getroot()
     assert pvd.get("type") == "Collection"
-    entries = [(int(d.get("timestep")), d.get("file")) for d in pvd.iter("DataSet")]
-    assert entries == [(s, f"tissue_{s:06d}.vtp") for s in steps]
     times = pd.read_parquet(run_dir / "tissue.parquet").set_index("step")["time"]
-    for s, name in entries:
+    entries = [(float(d.get("timestep")), d.get("file")) for d in pvd.iter("DataSet")]
+    assert entries == [(times[s], f"tissue_{s:06d}.vtp") for s in steps]   # growth time, not the step
+    assert any(times[s] != s for s in steps)   # the case tells time from step
+    for s, name in zip(steps, [e[1] for e in entries]):
         d = read_vtp(out / name)
         X, fixed, polys, c = expected(run_dir, s)
         np.testing.assert_allclose(d["points"], X, **TOL)
