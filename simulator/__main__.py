@@ -1,15 +1,44 @@
 """Command line: ``python -m simulator {run,measure,export} ...`` (``--help`` on each).
 
-Exit codes: 0 done, 1 the physics stopped the run, 2 bad input (scene, mesh, run folder to
-export, a path that cannot be read or written), 3 the run folder is being written by another
-process, 4 the disk is full, 130 interrupted; the error is one line on stderr.
+Exit codes (:data:`EXIT_CODES`, also listed by ``--help``): 0 done, 1 the physics stopped
+the run, 2 bad input (scene, mesh, a run folder that is damaged, not ours or of another scene,
+a path that cannot be read or written), 3 the run folder is being written by another process,
+4 the disk is full, 5 the run folder holds a finished run, 6 the run folder holds an
+interrupted run, 130 interrupted; the error is one line on stderr.
 """
 from __future__ import annotations
 
 import argparse
 import errno
+import os
 import sys
 from pathlib import Path
+
+#: exit code -> meaning (printed by ``python -m simulator --help``)
+EXIT_CODES = {
+    0: "done",
+    1: "the physics stopped the run (a relaxation failed, a cell inverted)",
+    2: "bad input: a scene, a mesh, a path that cannot be read or written, an --out that is empty, "
+       "equal to the input or a non-empty folder that is not a run folder, a run folder that is "
+       "damaged or was started with another scene",
+    3: "the run folder is being written by another process",
+    4: "the disk is full (free some space and rerun; run: with --resume)",
+    5: "the run folder already holds a finished run (rerun with --force, or remove it)",
+    6: "the run folder holds an interrupted run (rerun with --resume, or with --force to start again)",
+    130: "interrupted (Ctrl-C)",
+}
+
+
+def _exit_codes_text() -> str:
+    import textwrap
+
+    return "exit codes:\n" + "\n".join(
+        textwrap.fill(text, width=88, initial_indent=f"  {code:<4} ", subsequent_indent=" " * 7)
+        for code, text in EXIT_CODES.items())
+
+
+class UsageError(ValueError):
+    """A command line whose paths cannot be used (the message names the option)."""
 
 
 def _cmd_run(args) -> int:
@@ -18,7 +47,7 @@ def _cmd_run(args) -> int:
 
     scene = load_scene(args.scene)
     progress = False if args.quiet else None
-    out = simulate(scene, args.out, resume=args.resume, progress=progress)
+    out = simulate(scene, args.out, resume=args.resume, progress=progress, force=args.force)
     print(f"run complete: {out}")
     return 0
 
@@ -29,6 +58,11 @@ def _cmd_measure(args) -> int:
     from . import geometry, io, measure
     from .obj import read_obj
 
+    if args.out.strip() == "":
+        raise UsageError("--out is empty: name the Parquet file to write")
+    if Path(args.out).exists() and Path(args.mesh).exists() and os.path.samefile(args.out, args.mesh):
+        raise UsageError(f"--out {args.out!r} is the input mesh {args.mesh!r}: it would be overwritten; "
+                         f"name another file")
     X, topo = read_obj(args.mesh)
     geo = measure.cell_geometry(X, topo, args.mixed_area)
     C, _ = geometry.centroids(X, topo)
@@ -53,6 +87,8 @@ def _cmd_measure(args) -> int:
 def _cmd_export(args) -> int:
     from .export import export_run
 
+    if args.out is not None and args.out.strip() == "":
+        raise UsageError("--out is empty: name the folder to write (or leave --out out for RUN_DIR/export)")
     files = export_run(args.run_dir, args.format, args.step, args.out, binary=not args.ascii)
     steps = [f for f in files if f.suffix != ".pvd"]
     index = [f for f in files if f.suffix == ".pvd"]
@@ -77,15 +113,24 @@ def _disk_full(e: BaseException) -> bool:
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m simulator",
-                                description="3D vertex model of shoot apical meristem growth.")
+                                description="3D vertex model of shoot apical meristem growth.",
+                                epilog=_exit_codes_text(), formatter_class=argparse.RawDescriptionHelpFormatter)
     from .provenance import VersionAction
     p.add_argument("--version", action=VersionAction)
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="run one scene into a run folder",
-                       description="Grow the tissue of a scene YAML and write Parquet tables into --out.")
+                       description="Grow the tissue of a scene YAML and write Parquet tables into --out.\n"
+                                   "--out must be new, empty or a run folder of this simulator (one that\n"
+                                   "carries the marker file .plantdev-run).",
+                       epilog=_exit_codes_text(), formatter_class=argparse.RawDescriptionHelpFormatter)
     r.add_argument("scene", help="scene YAML file (see config/scenes/)")
-    r.add_argument("--out", required=True, help="run folder to create")
-    r.add_argument("--resume", action="store_true", help="continue an interrupted run from its checkpoint")
+    r.add_argument("--out", required=True, help="run folder to create (new, empty, or a run folder of ours)")
+    again = r.add_mutually_exclusive_group()
+    again.add_argument("--resume", action="store_true",
+                       help="continue an interrupted run of the same scene from its checkpoint")
+    again.add_argument("--force", action="store_true",
+                       help="discard the run that --out holds (finished or not: run.json, the tables, parts/) "
+                            "and start again; only in a run folder of this simulator")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=_cmd_run)
     m = sub.add_parser("measure", help="measure the cells of any polygon mesh (OBJ)",
@@ -114,20 +159,26 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     from .export import ExportError
-    from .io import RunFolderBusy
+    from .io import RunFolderBusy, RunFolderError
     from .obj import MeshError
-    from .run import SimulationError
+    from .run import RunFolderFinished, RunFolderInterrupted, SimulationError
     from .scene import SceneError
 
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (SceneError, MeshError, ExportError) as e:
+    except (SceneError, MeshError, ExportError, RunFolderError, UsageError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except RunFolderBusy as e:
         print(f"error: {e}", file=sys.stderr)
         return 3
+    except RunFolderFinished as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 5
+    except RunFolderInterrupted as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 6
     except SimulationError as e:
         print(f"simulation stopped: {e}", file=sys.stderr)
         return 1
