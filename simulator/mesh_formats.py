@@ -41,6 +41,7 @@ what is wrong with it.
 from __future__ import annotations
 
 import base64
+import contextlib
 import io as _io
 import re
 import xml.etree.ElementTree as ET
@@ -189,14 +190,140 @@ def read_ply(path: str | Path) -> CellMesh:
     return cell_mesh(path, X, faces, labels)
 
 
+_LEGACY_TYPES = {"float": "f4", "double": "f8", "int": "i4", "unsigned_int": "u4", "long": "i8",
+                 "unsigned_long": "u8", "short": "i2", "unsigned_short": "u2", "char": "i1",
+                 "unsigned_char": "u1", "vtktypeint64": "i8", "vtktypeint32": "i4", "vtkidtype": "i8"}
+
+
+class _Legacy:
+    """Cursor over a legacy VTK file (ASCII or big-endian BINARY)."""
+
+    def __init__(self, path: Path, data: bytes):
+        self.path, self.data, self.pos = path, data, 0
+        self.binary = False
+
+    def line(self) -> str | None:
+        while self.pos < len(self.data):
+            end = self.data.find(b"\n", self.pos)
+            end = len(self.data) if end < 0 else end
+            text = self.data[self.pos:end].decode("latin-1").strip()
+            self.pos = end + 1
+            if text:
+                return text
+        return None
+
+    def values(self, n: int, vtype: str) -> np.ndarray:
+        if vtype.lower() not in _LEGACY_TYPES:
+            raise MeshError(f"{self.path}: unknown legacy VTK data type {vtype!r}")
+        dt = np.dtype(">" + _LEGACY_TYPES[vtype.lower()])
+        if self.binary:
+            raw = self.data[self.pos:self.pos + n * dt.itemsize]
+            if len(raw) < n * dt.itemsize:
+                raise MeshError(f"{self.path}: the file ends inside a binary array of {n} values")
+            self.pos += n * dt.itemsize
+            return np.frombuffer(raw, dt).astype(dt.newbyteorder("="))
+        out: list[str] = []
+        while len(out) < n:
+            t = self.line()
+            if t is None:
+                raise MeshError(f"{self.path}: the file ends inside an array of {n} values")
+            out += t.split()
+        try:
+            return np.array(out[:n], dtype=np.float64 if dt.kind == "f" else np.int64)
+        except ValueError:
+            raise MeshError(f"{self.path}: non-numeric value in an array of {vtype}") from None
+
+
+def read_legacy_polydata(path: str | Path) -> CellMesh:
+    """Read a legacy VTK ``DATASET POLYDATA`` file (ASCII or BINARY; VTK 4 and 5.1 cell layouts).
+
+    ``POLYGONS`` (and ``TRIANGLE_STRIPS``, refused) give the cells; a ``label`` array of
+    ``CELL_DATA`` (``SCALARS`` or ``FIELD``) gives the labels. meshio 5.3 reads no POLYDATA.
+    """
+    path = Path(path)
+    cur = _Legacy(path, path.read_bytes())
+    head = [cur.line() for _ in range(4)]
+    if head[0] is None or not head[0].lower().startswith("# vtk datafile"):
+        raise MeshError(f"{path}: not a legacy VTK file (no '# vtk DataFile' first line)")
+    if head[2] is None or head[2].upper() not in ("ASCII", "BINARY"):
+        raise MeshError(f"{path}: the third line must be ASCII or BINARY, got {head[2]!r}")
+    cur.binary = head[2].upper() == "BINARY"
+    X, polys, labels, n_before, n_cells_data = None, None, None, 0, None
+    while (t := cur.line()) is not None:
+        w = t.split()
+        key = w[0].upper()
+        try:
+            if key == "POINTS":
+                X = cur.values(3 * int(w[1]), w[2]).astype(np.float64).reshape(-1, 3)
+            elif key in ("VERTICES", "LINES", "POLYGONS", "TRIANGLE_STRIPS"):
+                n, size = int(w[1]), int(w[2])
+                nxt = cur.pos
+                t2 = cur.line()
+                if t2 is not None and t2.split()[0].upper() == "OFFSETS":       # VTK 5.1 layout
+                    offs = cur.values(n, t2.split()[1]).astype(np.int64)
+                    t3 = cur.line().split()
+                    conn = cur.values(size, t3[1]).astype(np.int64)
+                    cells = np.split(conn, offs[1:-1]) if n > 1 else []
+                else:
+                    cur.pos = nxt
+                    flat = cur.values(size, "int").astype(np.int64)
+                    cells, i = [], 0
+                    while i < len(flat):
+                        cells.append(flat[i + 1:i + 1 + flat[i]])
+                        i += 1 + int(flat[i])
+                if key == "TRIANGLE_STRIPS" and cells:
+                    raise MeshError(f"{path}: triangle strips are not supported; save the surface as polygons")
+                if key == "POLYGONS":
+                    polys = cells
+                else:
+                    n_before += len(cells)
+            elif key == "CELL_DATA":
+                n_cells_data = int(w[1])
+            elif key == "POINT_DATA":
+                n_cells_data = None
+            elif key == "SCALARS" and n_cells_data is not None:
+                nc = int(w[3]) if len(w) > 3 else 1
+                lut = cur.line()
+                if lut is None or not lut.upper().startswith("LOOKUP_TABLE"):
+                    raise MeshError(f"{path}: SCALARS {w[1]} without LOOKUP_TABLE")
+                vals = cur.values(n_cells_data * nc, w[2])
+                if w[1] == "label":
+                    labels = vals
+            elif key == "FIELD":
+                for _ in range(int(w[2])):
+                    f = cur.line().split()
+                    vals = cur.values(int(f[1]) * int(f[2]), f[3])
+                    if f[0] == "label" and n_cells_data is not None:
+                        labels = vals
+            elif key in ("DATASET",) and w[1].upper() != "POLYDATA":
+                raise MeshError(f"{path}: not POLYDATA")
+        except (IndexError, ValueError, AttributeError):
+            raise MeshError(f"{path}: malformed legacy VTK line {t[:60]!r}") from None
+    if X is None or polys is None:
+        raise MeshError(f"{path}: the POLYDATA has no POINTS or no POLYGONS")
+    if labels is not None:
+        labels = np.asarray(labels).reshape(-1)[n_before:n_before + len(polys)]
+        if len(labels) != len(polys):
+            raise MeshError(f"{path}: cell data 'label' has {len(labels)} values for {len(polys)} polygons")
+        labels = labels.astype(np.int64)
+    return cell_mesh(path, X, polys, labels)
+
+
 def read_vtk(path: str | Path) -> CellMesh:
-    """Read a legacy ``.vtk`` or a ``.vtu`` file through meshio (polygons, triangles, quads)."""
+    """Read a legacy ``.vtk`` (POLYDATA here, other datasets through meshio) or a ``.vtu`` file."""
     import meshio
 
     path = Path(path)
-    try:
-        m = meshio.read(path)
-    except Exception as e:
+    if path.suffix.lower() == ".vtk":
+        with open(path, "rb") as fh:
+            head = fh.read(4096)
+        if re.search(rb"^\s*DATASET\s+POLYDATA", head, re.IGNORECASE | re.MULTILINE):
+            return read_legacy_polydata(path)
+    reader = meshio.vtu.read if path.suffix.lower() == ".vtu" else meshio.vtk.read
+    try:   # the format's own reader: meshio.read prints and calls sys.exit on a bad file
+        with contextlib.redirect_stdout(_io.StringIO()), contextlib.redirect_stderr(_io.StringIO()):
+            m = reader(str(path))
+    except (Exception, SystemExit) as e:
         msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         raise MeshError(f"{path}: not a readable VTK file ({msg})") from None
     faces, labels, has_label = [], [], "label" in m.cell_data
