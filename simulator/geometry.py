@@ -415,14 +415,17 @@ def curvature(X: np.ndarray, topo: Topology, mixed_area: str = "meyer") -> Curva
     """Mean and Gaussian curvature at every node of the centroid-fan triangulation."""
     C, _ = centroids(X, topo)
     fc = fan_triangles(X, C, topo, mixed_area)
-    H = _norm(fc.lap) / (4.0 * fc.area_node)
+    with np.errstate(invalid="ignore", divide="ignore"):   # a vertex of no cell (area 0) gets NaN, used by no cell
+        H = _norm(fc.lap) / (4.0 * fc.area_node)
     # node normals: area-weighted triangle normals
     n_nodes = topo.n_vertices + topo.n_cells
     nrm = sum(_scatter(fc.tri[:, j], fc.cross, n_nodes) for j in range(3))
     sign = np.sign(np.einsum("ij,ij->i", fc.lap, nrm))
     # lap = -(2A) LB; LB x = -2 H n for outward n on a sphere, so lap . n > 0 on a dome
     deficit = angle_deficit(fc, topo)
-    return Curvature(H, H * np.where(sign == 0, 1.0, sign), deficit / fc.area_node, fc.area_node, deficit)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        K = deficit / fc.area_node
+    return Curvature(H, H * np.where(sign == 0, 1.0, sign), K, fc.area_node, deficit)
 
 
 def cell_curvature(curv: Curvature, topo: Topology, field: str = "mean") -> np.ndarray:
