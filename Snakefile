@@ -29,11 +29,11 @@ include: "workflow/rules/variants.smk"
 
 rule all:
     input:
-        expand("results/figures/{label}.png", label=FIGURES),
-        "results/tables/table_s1.csv",
-        "results/tables/table_s2.csv",
-        "results/tables/run_statistics.csv",
-        "results/claims.csv",
+        expand(RESULTS + "/figures/{label}.png", label=FIGURES),
+        RESULTS + "/tables/table_s1.csv",
+        RESULTS + "/tables/table_s2.csv",
+        RESULTS + "/tables/run_statistics.csv",
+        RESULTS + "/claims.csv",
         rules.verify.input,
         rules.variants.input,
     default_target: True

@@ -3,6 +3,7 @@
 # base and its mirror patch is meristem (L = 5 had boundary cells on the base ring).
 # The tissue grows by the paper's factor 850/665 = 1.278 from its relaxed area.
 scene: ci
+results: results/ci       # the CI configuration never overwrites the paper's figures, tables and claims
 seed: 1
 replicates: 1
 base:

@@ -2,9 +2,9 @@
 
     python tests/cluster/compare_results.py SLURM_CLONE LOCAL_CLONE SCENE FIGURE_LABEL
 
-Checks that both clones have the same runs under results/runs/SCENE/, that each run's
+Checks that both clones have the same runs under results/ci/runs/SCENE/, that each run's
 tissue.parquet (less its `seconds` wall-time column) and cells.parquet are identical, and that
-results/figures/FIGURE_LABEL.data.csv is identical. Prints one PASS/FAIL line per check
+results/ci/figures/FIGURE_LABEL.data.csv is identical. Prints one PASS/FAIL line per check
 (run_slurm_test.sh counts them).
 """
 from __future__ import annotations
@@ -33,18 +33,18 @@ def same_frame(a: pd.DataFrame, b: pd.DataFrame) -> tuple[bool, str]:
 
 def main(slurm: Path, local: Path, scene: str, figure: str) -> int:
     failed = 0
-    runs_s = sorted(p.parent.name for p in (slurm / "results/runs" / scene).glob("*/tissue.parquet"))
-    runs_l = sorted(p.parent.name for p in (local / "results/runs" / scene).glob("*/tissue.parquet"))
+    runs_s = sorted(p.parent.name for p in (slurm / "results/ci/runs" / scene).glob("*/tissue.parquet"))
+    runs_l = sorted(p.parent.name for p in (local / "results/ci/runs" / scene).glob("*/tissue.parquet"))
     failed += not line(bool(runs_s) and runs_s == runs_l, "same runs in both clones",
                        f"{len(runs_s)} SLURM, {len(runs_l)} local")
     for run in sorted(set(runs_s) & set(runs_l)):
         for table, drop in (("tissue.parquet", TIMING), ("cells.parquet", [])):
-            a = pd.read_parquet(slurm / "results/runs" / scene / run / table)
-            b = pd.read_parquet(local / "results/runs" / scene / run / table)
+            a = pd.read_parquet(slurm / "results/ci/runs" / scene / run / table)
+            b = pd.read_parquet(local / "results/ci/runs" / scene / run / table)
             ok, detail = same_frame(a.drop(columns=[c for c in drop if c in a]),
                                     b.drop(columns=[c for c in drop if c in b]))
             failed += not line(ok, f"{run}/{table} identical" + (" (less seconds)" if drop else ""), detail)
-    data = Path("results/figures") / f"{figure}.data.csv"
+    data = Path("results/ci/figures") / f"{figure}.data.csv"
     if (slurm / data).exists() and (local / data).exists():
         ok, detail = same_frame(pd.read_csv(slurm / data), pd.read_csv(local / data))
     else:

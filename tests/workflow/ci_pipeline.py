@@ -26,7 +26,7 @@ from simulator.io import TIMING_COLUMNS  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 REF = ROOT / "tests/data/ci_reference"
-RUNS = ROOT / "results/runs/ci"
+RUNS = ROOT / "results/ci/runs/ci"
 # Same code, same seeds, same machine kind: the numbers should agree to round-off. The
 # tolerances allow for a different BLAS/CPU summation order, not for a different result.
 RTOL_TABLE = 1e-6
@@ -54,15 +54,20 @@ def main() -> int:
     ap.add_argument("--update-reference", action="store_true")
     args = ap.parse_args()
     checks: list[tuple[str, bool, str]] = []
-    for d in ("results/runs/ci", "results/figures", "results/tables", "results/claims.csv"):
+    for d in ("results/ci/runs/ci", "results/ci/figures", "results/ci/tables", "results/ci/claims.csv"):
         p = ROOT / d
         shutil.rmtree(p, ignore_errors=True) if p.is_dir() else p.unlink(missing_ok=True)
+    paper = ROOT / "results/figures"
+    paper_before = {f.name: f.stat().st_mtime_ns for f in paper.glob("*")} if paper.is_dir() else {}
     seconds = snakemake("all")
+    paper_after = {f.name: f.stat().st_mtime_ns for f in paper.glob("*")} if paper.is_dir() else {}
+    checks.append(("the CI configuration leaves the paper's results/figures untouched", paper_before == paper_after,
+                   f"{len(paper_after)} paper files"))
     print(f"ci pipeline: snakemake all took {seconds:.0f} s")
-    figs = sorted((ROOT / "results/figures").glob("*.png"))
-    checks.append(("every figure rendered", len(figs) == 25, f"{len(figs)} PNGs"))
-    t2 = pd.read_csv(ROOT / "results/tables/table_s2.csv")
-    cl = pd.read_csv(ROOT / "results/claims.csv")
+    figs = sorted((ROOT / "results/ci/figures").glob("*.png"))
+    checks.append(("every figure rendered (25 of the paper, 2 of ours)", len(figs) == 27, f"{len(figs)} PNGs"))
+    t2 = pd.read_csv(ROOT / "results/ci/tables/table_s2.csv")
+    cl = pd.read_csv(ROOT / "results/ci/claims.csv")
     if args.update_reference:
         REF.mkdir(parents=True, exist_ok=True)
         t2.to_csv(REF / "table_s2.csv", index=False)
@@ -90,7 +95,7 @@ def main() -> int:
     identical = all(pd.read_parquet(RUNS / k / "tissue.parquet").drop(columns=TIMING_COLUMNS).equals(v.drop(columns=TIMING_COLUMNS))
                     and pd.read_parquet(RUNS / k / "cells.parquet").equals(cells_first[k]) for k, v in first.items())
     checks.append(("a second run with the same seeds gives identical tables", identical, f"{len(first)} runs"))
-    t2b = pd.read_csv(ROOT / "results/tables/table_s2.csv")
+    t2b = pd.read_csv(ROOT / "results/ci/tables/table_s2.csv")
     checks.append(("a second run gives an identical Table S2", t2b.equals(t2), ""))
     passed = sum(ok for _, ok, _ in checks)
     for name, ok, detail in checks:

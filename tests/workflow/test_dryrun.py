@@ -40,3 +40,27 @@ def test_bad_config_is_refused_before_any_job(tmp_path):
     out, _ = _dry("all", "--configfile", str(bad))
     assert out.returncode != 0
     assert "replicates" in (out.stdout + out.stderr)
+
+
+@pytest.mark.parametrize("old, new, names", [
+    ("lattice: {rings: 7}", "lattice: {rings: 1}", "lattice.rings"),
+    ("lattice: {rings: 7}", "lattice: {ring: 7}", "ring"),
+    ("seed: 1\n", "seed: 9223372036854775808\n", "seed"),
+    ("area_start: 308.5", "area_start: 400.0", "area_start"),
+    ("scene: ci\n", "scene: '..'\n", ".."),
+    ("growth: {feedback_exempt: fixed_base}", "growth: {feedback_exempt: fixed_base, eta: 2.0}", "base.growth.eta"),
+    ("seed: 1\nreplicates", "seed: 1\nreplicates", None),   # the unchanged config passes
+    ("none: {growth: {feedback_exempt: none}}", "none: {growth: {feedback_exempt: nothing}}", "feedback_exempt"),
+])
+def test_values_that_would_fail_in_a_job_are_refused_by_a_dry_run(tmp_path, old, new, names):
+    """Issue 11 class 9: every run's full scene is validated when the DAG is built."""
+    text = (ROOT / "config/ci.yaml").read_text()
+    assert old in text
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace(old, new, 1))
+    out, _ = _dry("all", "--configfile", str(bad))
+    if names is None:
+        assert out.returncode == 0, out.stderr[-2000:]
+    else:
+        assert out.returncode != 0
+        assert names in (out.stdout + out.stderr)

@@ -25,7 +25,8 @@ def merge_dicts(base, over):
 
 PARAMS = ["variant", "kappa_f", "kappa_s", "eta", "mu_b", "lam", "division", "seed"]
 SCENE = config["scene"]
-RUNS_DIR = f"results/runs/{SCENE}"
+RESULTS = config.get("results", "results")   # every output of this configuration lives under it
+RUNS_DIR = f"{RESULTS}/runs/{SCENE}"
 VARIANTS = config["variants"]["study"]
 DEFAULT_VARIANT = config["variants"]["default"]
 
@@ -106,11 +107,12 @@ def variant_files(variant, name, filename):
     return [f"{run_dir(p, s)}/{filename}" for p in VSETS[variant][name] for s in VSEEDS]
 
 
-def scene_for(wildcards):
-    """The complete scene of one run: the base keys plus its point's parameters."""
-    inst = RUNSPACE.instance(wildcards)
+def scene_of(inst):
+    """The complete scene of one run (a mapping of PARAMS values): the base keys, the
+    variant's keys, then the point's parameters."""
     scene = merge_dicts(config["base"], VARIANTS[inst["variant"]])
-    scene["name"] = f"{SCENE}-{RUNSPACE.wildcard_pattern.format(**wildcards)}"
+    name = "_".join(f"{k}~{inst[k]}" for k in PARAMS)
+    scene["name"] = f"{SCENE}-{name}"
     scene["seed"] = int(inst["seed"])
     growth = scene.setdefault("growth", {})
     growth.update(kappa_f=float(inst["kappa_f"]), kappa_s=float(inst["kappa_s"]), eta=float(inst["eta"]))
@@ -122,6 +124,52 @@ def scene_for(wildcards):
         stop = scene.setdefault("stop", {})
         stop.update(config["variants"].get("stop", {}))
     return scene
+
+
+def scene_for(wildcards):
+    """The complete scene of the run named by a job's wildcards."""
+    return scene_of(RUNSPACE.instance(wildcards))
+
+
+def _check_config():
+    """Refuse, while the DAG is built (so that `snakemake -n` says it), every value that
+    would only fail deep inside a job: each run's full scene is validated by the simulator."""
+    from simulator.scene import SceneError, validate
+
+    f = config["figures"]
+    if f["area_start"] >= f["area_stop"]:
+        raise ValueError(f"config: figures.area_start ({f['area_start']}) must be below figures.area_stop "
+                         f"({f['area_stop']})")
+    if DEFAULT_VARIANT not in VARIANTS:
+        raise ValueError(f"config: variants.default {DEFAULT_VARIANT!r} is not one of variants.study "
+                         f"{sorted(VARIANTS)}")
+    if VARIANTS[DEFAULT_VARIANT]:
+        raise ValueError(f"config: variants.study.{DEFAULT_VARIANT} (the default) must be empty: the default "
+                         "variant is `base` itself")
+    swept = {"seed": "seed and replicates", "growth.kappa_f": "the grids", "growth.kappa_s": "the grids",
+             "growth.eta": "the grids", "mechanics.mu_b": "the grids", "mechanics.lam": "the grids",
+             "division": "the division grid", "name": "the run folder"}
+    for key, by in swept.items():
+        d = config["base"]
+        for part in key.split("."):
+            d = d.get(part, {}) if isinstance(d, dict) else {}
+        if d != {}:
+            raise ValueError(f"config: base.{key} is set by {by} for every run; remove it from base")
+    seen = set()
+    for row in RUNSPACE.dataframe.to_dict("records"):
+        key = tuple(row[k] for k in PARAMS)
+        if key in seen:
+            continue
+        seen.add(key)
+        try:
+            validate(scene_of(row), "config")
+        except SceneError as e:
+            where = "variants.study." + row["variant"] if row["variant"] != DEFAULT_VARIANT else "base"
+            raise ValueError(f"{e} (in the scene of run {'_'.join(f'{k}~{row[k]}' for k in PARAMS)}: "
+                             f"check {where} and the grids)") from None
+
+
+_check_config()
 
 
 def all_run_files(filename):

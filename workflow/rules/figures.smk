@@ -2,7 +2,7 @@
 
 FIGURES maps a label to the plotting function of simulator.plots and the grids whose runs
 it reads. Each rule writes <label>.pdf, <label>.png and <label>.data.csv (the plotted
-numbers) under results/figures/.
+numbers) under <results>/figures/ (config key `results`, default results/).
 """
 
 SUMMARY = ["summary.parquet"]
@@ -50,10 +50,10 @@ for _label, _needs in FIGURES.items():
         input:
             **figure_inputs(_needs),
         output:
-            pdf=f"results/figures/{_label}.pdf",
-            png=report(f"results/figures/{_label}.png", caption=f"../report/fig_{_label}.rst",
+            pdf=f"{RESULTS}/figures/{_label}.pdf",
+            png=report(f"{RESULTS}/figures/{_label}.png", caption=f"../report/fig_{_label}.rst",
                        category="Figures"),
-            data=f"results/figures/{_label}.data.csv",
+            data=f"{RESULTS}/figures/{_label}.data.csv",
         params:
             label=_label,
             settings=figure_params(),
@@ -73,10 +73,10 @@ rule fig_feedbackGrowthVariants:
         **figure_inputs({"eta_rg4.8": SUMMARY}),
         eta_none=variant_files("none", "eta_rg4.8", "summary.parquet"),
     output:
-        pdf="results/figures/feedbackGrowthVariants.pdf",
-        png=report("results/figures/feedbackGrowthVariants.png", caption="../report/fig_feedbackGrowthVariants.rst",
+        pdf=RESULTS + "/figures/feedbackGrowthVariants.pdf",
+        png=report(RESULTS + "/figures/feedbackGrowthVariants.png", caption="../report/fig_feedbackGrowthVariants.rst",
                    category="Variants"),
-        data="results/figures/feedbackGrowthVariants.data.csv",
+        data=RESULTS + "/figures/feedbackGrowthVariants.data.csv",
     params:
         label="feedbackGrowthVariants",
         settings=figure_params(),
@@ -98,10 +98,10 @@ rule claims:
         division=set_files("division", "summary.parquet"),
         uniform=set_files("uniform", "summary.parquet"),
         cells_eta=set_files("eta_rg4.8", "cells.parquet"),
-        table_s2="results/tables/table_s2.csv",
+        table_s2=RESULTS + "/tables/table_s2.csv",
     output:
-        csv=report("results/claims.csv", caption="../report/claims.rst", category="Claims"),
-        md="results/claims.md",
+        csv=report(RESULTS + "/claims.csv", caption="../report/claims.rst", category="Claims"),
+        md=RESULTS + "/claims.md",
     params:
         settings=figure_params(),
     log:

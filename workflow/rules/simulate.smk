@@ -12,7 +12,7 @@ rule simulate:
     log:
         f"logs/simulate/{SCENE}/{RUNSPACE.wildcard_pattern}.log",
     benchmark:
-        f"results/benchmarks/simulate/{SCENE}/{RUNSPACE.wildcard_pattern}.tsv"
+        f"{RESULTS}/benchmarks/simulate/{SCENE}/{RUNSPACE.wildcard_pattern}.tsv"
     threads: 1
     resources:
         mem_mb=1500,

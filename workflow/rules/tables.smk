@@ -3,8 +3,8 @@
 
 rule tab_simulationparameters:
     output:
-        csv=report("results/tables/table_s1.csv", caption="../report/table_s1.rst", category="Tables"),
-        md="results/tables/table_s1.md",
+        csv=report(RESULTS + "/tables/table_s1.csv", caption="../report/table_s1.rst", category="Tables"),
+        md=RESULTS + "/tables/table_s1.md",
     params:
         base=config["base"],
         defaults=config["defaults"],
@@ -23,9 +23,9 @@ rule tab_growthratiotable:
     input:
         set_files("rg_sweep", "summary.parquet"),
     output:
-        csv=report("results/tables/table_s2.csv", caption="../report/table_s2.rst", category="Tables"),
-        md="results/tables/table_s2.md",
-        png="results/tables/table_s2.png",
+        csv=report(RESULTS + "/tables/table_s2.csv", caption="../report/table_s2.rst", category="Tables"),
+        md=RESULTS + "/tables/table_s2.md",
+        png=RESULTS + "/tables/table_s2.png",
     params:
         settings=figure_params(),
     log:
@@ -40,10 +40,10 @@ rule tab_runstatistics:
     input:
         all_run_files("tissue.parquet"),
     output:
-        csv=report("results/tables/run_statistics.csv", caption="../report/run_statistics.rst", category="Tables"),
-        md="results/tables/run_statistics.md",
+        csv=report(RESULTS + "/tables/run_statistics.csv", caption="../report/run_statistics.rst", category="Tables"),
+        md=RESULTS + "/tables/run_statistics.md",
     params:
-        benchmarks="results/benchmarks",
+        benchmarks=RESULTS + "/benchmarks",
     log:
         "logs/tables/run_statistics.log",
     conda:

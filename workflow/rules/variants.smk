@@ -17,8 +17,8 @@ rule variant_claims:
     input:
         unpack(variant_claim_inputs),
     output:
-        csv="results/variants/{study_variant}/claims.csv",
-        md="results/variants/{study_variant}/claims.md",
+        csv=RESULTS + "/variants/{study_variant}/claims.csv",
+        md=RESULTS + "/variants/{study_variant}/claims.md",
     params:
         settings=figure_params(),
     log:
@@ -33,7 +33,7 @@ rule variant_runs:
     input:
         lambda w: [f for s in CLAIM_SETS.values() for f in variant_files(w.study_variant, s, "summary.parquet")],
     output:
-        "results/variants/{study_variant}/runs.csv",
+        RESULTS + "/variants/{study_variant}/runs.csv",
     log:
         "logs/variants/{study_variant}/runs.log",
     localrule: True
@@ -43,12 +43,12 @@ rule variant_runs:
 
 rule variants_matrix:
     input:
-        claims=expand("results/variants/{v}/claims.csv", v=list(VARIANTS)),
-        runs=expand("results/variants/{v}/runs.csv", v=list(VARIANTS)),
+        claims=expand(RESULTS + "/variants/{v}/claims.csv", v=list(VARIANTS)),
+        runs=expand(RESULTS + "/variants/{v}/runs.csv", v=list(VARIANTS)),
     output:
-        csv=report("results/variants/claims_matrix.csv", caption="../report/claims_matrix.rst", category="Variants"),
-        md="results/variants/claims_matrix.md",
-        png=report("results/variants/claims_matrix.png", caption="../report/claims_matrix.rst", category="Variants"),
+        csv=report(RESULTS + "/variants/claims_matrix.csv", caption="../report/claims_matrix.rst", category="Variants"),
+        md=RESULTS + "/variants/claims_matrix.md",
+        png=report(RESULTS + "/variants/claims_matrix.png", caption="../report/claims_matrix.rst", category="Variants"),
     params:
         variants=list(VARIANTS),
         default=DEFAULT_VARIANT,
@@ -62,5 +62,5 @@ rule variants_matrix:
 rule variants:
     input:
         rules.variants_matrix.output,
-        "results/figures/lockedFraction.png",
-        "results/figures/feedbackGrowthVariants.png",
+        RESULTS + "/figures/lockedFraction.png",
+        RESULTS + "/figures/feedbackGrowthVariants.png",

@@ -33,16 +33,16 @@ wildcard_constraints:
 
 rule verify_run:
     output:
-        tissue="results/verification/runs/{case}/tissue.parquet",
-        cells="results/verification/runs/{case}/cells.parquet",
-        vertices="results/verification/runs/{case}/vertices.parquet",
-        faces="results/verification/runs/{case}/faces.parquet",
+        tissue=RESULTS + "/verification/runs/{case}/tissue.parquet",
+        cells=RESULTS + "/verification/runs/{case}/cells.parquet",
+        vertices=RESULTS + "/verification/runs/{case}/vertices.parquet",
+        faces=RESULTS + "/verification/runs/{case}/faces.parquet",
     params:
         scene=lambda w: {**VERIFY, **STABILITY, **PAPER_SIZE}[w.case],
     log:
         "logs/verify/{case}.log",
     benchmark:
-        "results/benchmarks/verify/{case}.tsv"
+        RESULTS + "/benchmarks/verify/{case}.tsv"
     resources:
         mem_mb=1500,
         runtime=60,
@@ -54,13 +54,13 @@ rule verify_run:
 
 rule verify_workprecision:
     input:
-        runs=expand("results/verification/runs/{case}/tissue.parquet", case=VERIFY),
-        cells=expand("results/verification/runs/{case}/cells.parquet", case=VERIFY),
+        runs=expand(RESULTS + "/verification/runs/{case}/tissue.parquet", case=VERIFY),
+        cells=expand(RESULTS + "/verification/runs/{case}/cells.parquet", case=VERIFY),
     output:
-        csv="results/verification/work_precision.csv",
-        png=report("results/verification/work_precision.png", caption="../report/verify_work_precision.rst",
+        csv=RESULTS + "/verification/work_precision.csv",
+        png=report(RESULTS + "/verification/work_precision.png", caption="../report/verify_work_precision.rst",
                    category="Verification"),
-        pdf="results/verification/work_precision.pdf",
+        pdf=RESULTS + "/verification/work_precision.pdf",
     params:
         cases=list(VERIFY),
     log:
@@ -73,12 +73,12 @@ rule verify_workprecision:
 
 rule verify_stability:
     input:
-        expand("results/verification/runs/{case}/tissue.parquet", case=STABILITY),
+        expand(RESULTS + "/verification/runs/{case}/tissue.parquet", case=STABILITY),
     output:
-        csv="results/verification/stability.csv",
-        png=report("results/verification/stability.png", caption="../report/verify_stability.rst",
+        csv=RESULTS + "/verification/stability.csv",
+        png=report(RESULTS + "/verification/stability.png", caption="../report/verify_stability.rst",
                    category="Verification"),
-        pdf="results/verification/stability.pdf",
+        pdf=RESULTS + "/verification/stability.pdf",
     params:
         cases=list(STABILITY),
     log:
@@ -100,7 +100,7 @@ rule verify_quasistatic:
         vertices=f"{REFERENCE_RUN}/vertices.parquet",
         faces=f"{REFERENCE_RUN}/faces.parquet",
     output:
-        csv=report("results/verification/quasi_static.csv", caption="../report/verify_quasi_static.rst",
+        csv=report(RESULTS + "/verification/quasi_static.csv", caption="../report/verify_quasi_static.rst",
                    category="Verification"),
     params:
         steps=V["quasi_static_steps"],
@@ -115,13 +115,13 @@ rule verify_quasistatic:
 
 rule verify_paper_size:
     input:
-        runs=expand("results/verification/runs/{case}/tissue.parquet", case=PAPER_SIZE),
-        cells=expand("results/verification/runs/{case}/cells.parquet", case=PAPER_SIZE),
+        runs=expand(RESULTS + "/verification/runs/{case}/tissue.parquet", case=PAPER_SIZE),
+        cells=expand(RESULTS + "/verification/runs/{case}/cells.parquet", case=PAPER_SIZE),
     output:
-        csv="results/verification/paper_size.csv",
-        png=report("results/verification/paper_size.png", caption="../report/verify_paper_size.rst",
+        csv=RESULTS + "/verification/paper_size.csv",
+        png=report(RESULTS + "/verification/paper_size.png", caption="../report/verify_paper_size.rst",
                    category="Verification"),
-        pdf="results/verification/paper_size.pdf",
+        pdf=RESULTS + "/verification/paper_size.pdf",
     params:
         cases=list(PAPER_SIZE),
         areas=(_ps or {}).get("areas", []),

@@ -8,7 +8,8 @@ definitions:
   pair: {type: array, items: {$ref: "#/definitions/rate"}, minItems: 2, maxItems: 2}
   etas: {type: array, items: {type: number, minimum: 0}, minItems: 1}
 properties:
-  scene: {type: string, pattern: "^[A-Za-z0-9.-]+$"}
+  scene: {type: string, pattern: "^(?!\\.+$)[A-Za-z0-9.-]+$", description: "run folder name under results/runs (not . or ..)"}
+  results: {type: string, pattern: "^[A-Za-z0-9._/-]+$", description: "output folder of this configuration (default results)"}
   seed: {type: integer, minimum: 0}
   replicates: {type: integer, minimum: 1, maximum: 100}
   base: {type: object, description: "scene keys shared by every run; validated by the simulator per run"}
