@@ -141,3 +141,15 @@ def test_provenance_falls_back_to_unknown(monkeypatch):
 
 def test_git_state_outside_a_work_tree(tmp_path):
     assert prov.git_state(tmp_path) is None
+
+
+@pytest.mark.slow   # ~17 s: the fresh install compiles the numba kernels
+def test_plantdev_runs_a_small_scene_from_another_folder(installed):
+    scene = installed["cwd"] / "small.yaml"
+    scene.write_text("lattice: {rings: 3}\nprimordium: {axial: [0, 1]}\nstop: {area_total: null, max_steps: 1}\n")
+    r = _run(installed, str(installed["venv"] / "bin" / "plantdev"), "run", "small.yaml", "--out", "run", "--quiet")
+    assert r.returncode == 0, r.stderr
+    import pyarrow.parquet as pq
+
+    t = pq.read_table(installed["cwd"] / "run" / "tissue.parquet")
+    assert t.column("step").to_pylist() == [0, 1]
