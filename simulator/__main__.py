@@ -53,34 +53,21 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_measure(args) -> int:
-    import numpy as np
-
-    from . import geometry, io, measure
-    from .obj import read_obj
+    from . import io, mesh_formats
 
     if args.out.strip() == "":
         raise UsageError("--out is empty: name the Parquet file to write")
     if Path(args.out).exists() and Path(args.mesh).exists() and os.path.samefile(args.out, args.mesh):
         raise UsageError(f"--out {args.out!r} is the input mesh {args.mesh!r}: it would be overwritten; "
                          f"name another file")
-    X, topo = read_obj(args.mesh)
-    geo = measure.cell_geometry(X, topo, args.mixed_area)
-    C, _ = geometry.centroids(X, topo)
-    V = geometry.volume(X, C, topo)
-    cols = {
-        "cell": np.arange(topo.n_cells, dtype=np.int64),
-        "sides": topo.sides.astype(np.int64),
-        "area": geo.area, "perimeter": geo.perimeter,
-        "roundness": geometry.roundness(geo.area, geo.perimeter),
-        "M_trace": geo.shape_eigs.sum(axis=1),
-        "M_det": geo.shape_eigs[:, 0] * geo.shape_eigs[:, 1],
-        "mean_curvature": geo.mean_curvature,
-        "gaussian_curvature": geo.gaussian_curvature,
-    }
+    mesh = mesh_formats.read_mesh(args.mesh)   # reader chosen by the suffix: .obj .ply .vtk .vtu .vtp
+    cols, V = mesh_formats.measure_cells(mesh, args.mixed_area)
     meta = {b"source": str(args.mesh).encode(), b"volume": repr(V).encode(),
-            b"mixed_area": args.mixed_area.encode()}
+            b"mixed_area": args.mixed_area.encode(), b"mesh_kind": mesh.kind.encode(),
+            b"dropped_triangles": str(mesh.dropped_triangles).encode()}
     io.write_table(Path(args.out), cols, meta)
-    print(f"{topo.n_cells} cells, total area {geo.area.sum():.6g}, enclosed volume {V:.6g} -> {args.out}")
+    print(f"{mesh.n_cells} cells ({mesh.kind}), total area {cols['area'].sum():.6g}, "
+          f"enclosed volume {V:.6g} -> {args.out}")
     return 0
 
 
@@ -89,7 +76,8 @@ def _cmd_export(args) -> int:
 
     if args.out is not None and args.out.strip() == "":
         raise UsageError("--out is empty: name the folder to write (or leave --out out for RUN_DIR/export)")
-    files = export_run(args.run_dir, args.format, args.step, args.out, binary=not args.ascii)
+    files = export_run(args.run_dir, args.format, args.step, args.out, binary=not args.ascii,
+                       unit=args.unit, scale=args.scale)
     steps = [f for f in files if f.suffix != ".pvd"]
     index = [f for f in files if f.suffix == ".pvd"]
     where = files[0].parent if files else args.out
@@ -133,11 +121,12 @@ def build_parser() -> argparse.ArgumentParser:
                             "and start again; only in a run folder of this simulator")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=_cmd_run)
-    m = sub.add_parser("measure", help="measure the cells of any polygon mesh (OBJ)",
+    m = sub.add_parser("measure", help="measure the cells of a mesh (OBJ, PLY, VTK, VTP; MorphoGraphX)",
                        description="Per-cell area, perimeter, roundness, tr and det of the shape matrix, "
                                    "mean and Gaussian curvature (mean over the cell's vertices and "
                                    "centroid), and the enclosed volume (cone from the origin).")
-    m.add_argument("mesh", help="polygon mesh in Wavefront OBJ, faces counter-clockwise seen from outside")
+    m.add_argument("mesh", help="cell mesh by suffix: .obj, .ply (MorphoGraphX labelled triangle or Cellular "
+                                "meshes too), .vtk, .vtu, .vtp; faces counter-clockwise seen from outside")
     m.add_argument("--out", required=True, help="Parquet file to write")
     m.add_argument("--mixed-area", default="meyer", choices=["meyer", "barycentric"],
                    help="node areas for the curvature (default: meyer)")
@@ -147,9 +136,13 @@ def build_parser() -> argparse.ArgumentParser:
                                    "with per-cell values (region, area, principal stresses and the major "
                                    "stress axis, radial/orthoradial stress, growth and stiffness, mean and "
                                    "Gaussian curvature): one .vtp per step and a .pvd index (timestep = "
-                                   "step) for ParaView, or one ASCII .ply per step with face properties.")
+                                   "growth time) for ParaView, or one ASCII .ply per step with face properties.")
     x.add_argument("run_dir", metavar="RUN_DIR", help="a finished run folder (python -m simulator run --out)")
-    x.add_argument("--format", required=True, choices=["vtp", "ply"], help="file format")
+    x.add_argument("--format", required=True, choices=["vtp", "ply", "mgx-ply"],
+                   help="file format (mgx-ply: MorphoGraphX's Cellular mesh layout)")
+    x.add_argument("--unit", default="side", choices=["side", "um"],
+                   help="mgx-ply: lengths in cell sides (default) or micrometres (needs --scale)")
+    x.add_argument("--scale", type=float, default=None, help="mgx-ply --unit um: micrometres per cell side")
     x.add_argument("--step", type=int, default=None, help="export this saved step only (default: all)")
     x.add_argument("--out", default=None, help="folder to write (default: RUN_DIR/export)")
     x.add_argument("--ascii", action="store_true", help="vtp: ASCII arrays instead of base64 binary")
