@@ -107,15 +107,16 @@ def _read(run: Path, name: str, columns=None):
             import json
 
             try:
-                s = json.loads(st.read_text()).get("status", "?")
-            except ValueError:
+                s = json.loads(st.read_text())
+                s = s.get("status", "?") if isinstance(s, dict) else "unreadable run.json"
+            except (OSError, ValueError):
                 s = "unreadable run.json"
             status = (f" (run status: {s}; the tables are written when the run ends)"
                       if s == "running" else f" (run status: {s})")
         raise ExportError(f"run folder {str(run)!r} has no {name}.parquet{status}")
     try:
         if columns is not None:
-            have = set(pq.read_schema(path).names)
+            have = set(_schema(run, name).names)
             missing = [c for c in columns if c not in have]
             if missing:
                 raise ExportError(f"{path}: missing column(s) {missing}")
@@ -123,7 +124,18 @@ def _read(run: Path, name: str, columns=None):
     except ExportError:
         raise
     except Exception as e:  # pyarrow raises several types for a damaged file
-        raise ExportError(f"{path}: not a readable Parquet table ({type(e).__name__}: {e})") from None
+        first = (str(e).strip().splitlines() or [""])[0][:200]
+        raise ExportError(f"{path}: not a readable Parquet table ({type(e).__name__}: {first})") from None
+
+
+def _schema(run: Path, name: str):
+    """The Parquet schema of a table of the run folder (:class:`ExportError` if damaged)."""
+    path = run / f"{name}.parquet"
+    try:
+        return pq.read_schema(path)
+    except Exception as e:  # ArrowInvalid for a truncated file, OSError, ...
+        first = (str(e).strip().splitlines() or [""])[0][:200]
+        raise ExportError(f"{path}: not a readable Parquet table ({type(e).__name__}: {first})") from None
 
 
 def saved_steps(run_dir: str | Path) -> list[int]:
@@ -148,7 +160,7 @@ def load_frames(run_dir: str | Path, step: int | None = None) -> list[Frame]:
         raise ExportError(f"run folder {str(run)!r} does not exist")
     verts = _read(run, "vertices", ["step", "vertex", "x", "y", "z", "fixed"])
     faces = _read(run, "faces", ["step", "cell", "corner", "vertex"])
-    schema = set(pq.read_schema(run / "cells.parquet").names) if (run / "cells.parquet").is_file() else set()
+    schema = set(_schema(run, "cells").names) if (run / "cells.parquet").is_file() else set()
     present = [(n, cols) for n, cols in CELL_FIELDS if all(c in schema for c in cols)]
     missing = [n for n in REQUIRED_FIELDS if n not in {p[0] for p in present}]
     cell_cols = ["step"] + [c for _, cols in present for c in cols]

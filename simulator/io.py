@@ -505,7 +505,8 @@ def scan_parts(folder: str | Path, expected_hash: str) -> Parts:
                                  f"{_DAMAGED_HINT}") from None
     names = {t: [s for s, _ in before(t)] for t in TABLES}
     if (steps != list(range(step)) or names["cells"] != names["tissue"]
-            or not set(names["vertices"]) <= set(names["tissue"]) or names["faces"] != names["vertices"]):
+            or not set(names["vertices"]) <= set(names["tissue"]) or names["faces"] != names["vertices"]
+            or (names["tissue"] and names["tissue"][0] not in names["vertices"])):   # step 0's shape
         have = f"steps {steps[0]}..{steps[-1]} ({len(steps)} rows)" if steps else "no step"
         raise RunFolderError(f"{parts}: the chunks do not hold the steps 0..{step - 1} before the checkpoint "
                              f"(step {step}), they hold {have} (a clean-up or a copy was cut short?); "
