@@ -122,3 +122,36 @@ def relax_evaluations(tissue: pd.DataFrame) -> int:
     """Energy evaluations of a run, Heun's predictor relaxations included."""
     extra = tissue["predictor_evaluations"].sum() if "predictor_evaluations" in tissue else 0
     return int(tissue["evaluations"].sum() + extra)
+
+
+HARD_FACTOR = 5.0   # a step is hard when its relaxation needs this many times the run's median evaluations
+
+
+def step_cost(tissue: pd.DataFrame) -> pd.DataFrame:
+    """Per step (step 0, the initial relaxation, excluded): evaluations and seconds of its
+    relaxations (Heun's predictor included) and whether it was *hard*: more than
+    :data:`HARD_FACTOR` times the run's median evaluations (a wall collapse, typically)."""
+    t = tissue[tissue["step"] > 0]
+    ev = t["evaluations"] + (t["predictor_evaluations"] if "predictor_evaluations" in t else 0)
+    sec = t["seconds"] + (t["predictor_seconds"] if "predictor_seconds" in t else 0.0)
+    med = float(np.median(ev)) if len(ev) else float("nan")
+    return pd.DataFrame({"step": t["step"].to_numpy(), "evaluations": ev.to_numpy(), "seconds": sec.to_numpy(),
+                         "hard": (ev > HARD_FACTOR * med).to_numpy()})
+
+
+def cost_statistics(tissue: pd.DataFrame) -> dict:
+    """Distribution of the relaxation cost of a run: median, p90 and max evaluations per
+    step, the number of hard steps, their share of the relaxation time, and the share of
+    the time spent in the costliest 10 % of the steps."""
+    c = step_cost(tissue)
+    if not len(c):
+        return {"evaluations_median": np.nan, "evaluations_p90": np.nan, "evaluations_max": np.nan,
+                "hard_steps": 0, "hard_time_share": np.nan, "top10_time_share": np.nan}
+    total = float(c["seconds"].sum())
+    k = max(1, int(np.ceil(0.1 * len(c))))
+    top = float(np.sort(c["seconds"].to_numpy())[::-1][:k].sum())
+    return {"evaluations_median": float(c["evaluations"].median()),
+            "evaluations_p90": float(np.percentile(c["evaluations"], 90)),
+            "evaluations_max": float(c["evaluations"].max()), "hard_steps": int(c["hard"].sum()),
+            "hard_time_share": float(c.loc[c["hard"], "seconds"].sum() / total) if total > 0 else np.nan,
+            "top10_time_share": top / total if total > 0 else np.nan}

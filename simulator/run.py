@@ -134,6 +134,30 @@ def locked_fractions(tissue: Tissue, locked: np.ndarray) -> dict:
     return out
 
 
+PROFILE_COLUMNS = ("displacement_max", "displacement_cell", "energy_drop_elastic", "energy_drop_bending",
+                   "energy_drop_pressure", "energy_drop_barrier")
+
+
+def relax_profile(profile: dict | None) -> dict:
+    """The tissue-table columns that say what the relaxation into a step moved (NaN at step 0):
+    the largest vertex displacement from the relaxation's start and a cell at that vertex,
+    and the energy released per term (start minus relaxed; the barrier's share is
+    ``energy_drop_barrier`` over their sum)."""
+    profile = profile or {}
+    return {k: float(profile.get(k, float("nan"))) for k in PROFILE_COLUMNS}
+
+
+def _relax_profile(model: Model, tissue: Tissue, rest, X0: np.ndarray, result: RelaxResult) -> dict:
+    topo = tissue.topology
+    d = np.linalg.norm(result.vertices - X0, axis=1)
+    v = int(np.argmax(d))
+    e0 = model.energy.evaluate(X0, topo, rest, grad=False)
+    e1 = model.energy.evaluate(result.vertices, topo, rest, grad=False)
+    return {"displacement_max": float(d[v]), "displacement_cell": float(topo.fan_cell[np.argmax(topo.fan_a == v)]),
+            **{f"energy_drop_{t}": float(getattr(e0, t) - getattr(e1, t))
+               for t in ("elastic", "bending", "pressure", "barrier")}}
+
+
 def _region_area(area, region, which):
     return float(area[region == which].sum())
 
@@ -146,7 +170,7 @@ def tissue_row(tissue: Tissue, geo: measure.CellGeometry, terms, result: RelaxRe
         "height": measure.height(tissue.vertices, geo.centroid, tissue),
         "height_control": measure.control_height(tissue.vertices, geo.centroid, tissue),
         "energy_elastic": terms.elastic, "energy_bending": terms.bending,
-        "energy_pressure": terms.pressure, "energy_total": terms.total,
+        "energy_pressure": terms.pressure, "energy_barrier": terms.barrier, "energy_total": terms.total,
         "iterations": result.iterations if result else 0,
         "evaluations": result.evaluations if result else 0,
         "seconds": result.seconds if result else 0.0,
@@ -503,6 +527,7 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         trow["dt"] = np.array([float("nan") if done else dt])
         trow["rejected_steps"] = np.array([rejected])
         trow.update(locked_fractions(tissue, gstep.locked))
+        trow.update({k: np.array([v]) for k, v in relax_profile(stepper.get("profile")).items()})
         writer.add("tissue", trow)
         writer.add("cells", measure.cell_rows(tissue, geo, M0, gstep))
         if done or stop_message or tissue.step % every == 0:
@@ -538,6 +563,7 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
             raise
         tissue = tissue.with_(vertices=result.vertices, step=step, time=tissue.time + dt)
         stepper = _next_step(model, stepper, dt, error, A_T)
+        stepper["profile"] = _relax_profile(model, tissue, rest, X0, result)
         if step % checkpoint_every == 0:
             writer.flush(step - 1)
             _save_checkpoint(writer.parts / "checkpoint.npz", tissue, rng, area0, result, rest, previous, stepper)

@@ -94,7 +94,8 @@ def render_table(t: pd.DataFrame, png: str, title: str) -> None:
 
 def run_statistics(folders, benchmarks_dir) -> pd.DataFrame:
     """One row per run: status, steps, final A_T, Snakemake wall time (if benchmarked),
-    relaxation seconds and evaluations, worst final force; slowest first."""
+    relaxation seconds and evaluations, worst final force, and the cost distribution of
+    :func:`simulator.analysis.cost_statistics` (hard steps and their time share); slowest first."""
     import json
 
     rows = []
@@ -108,5 +109,6 @@ def run_statistics(folders, benchmarks_dir) -> pd.DataFrame:
                      "relax_seconds": analysis.relax_seconds(t),
                      "evaluations": analysis.relax_evaluations(t),
                      "evaluations_per_step": float(t["evaluations"].iloc[1:].mean()) if len(t) > 1 else float("nan"),
-                     "worst_final_force": float(t["grad_norm"].max()), "message": st.get("message", "")})
+                     "worst_final_force": float(t["grad_norm"].max()), **analysis.cost_statistics(t),
+                     "message": st.get("message", "")})
     return pd.DataFrame(rows).sort_values("wall_seconds", ascending=False, na_position="last").reset_index(drop=True)

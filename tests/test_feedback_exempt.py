@@ -114,3 +114,25 @@ def test_scene_keys_validated_and_passed_to_the_law():
         validate({"growth": {"feedback_exempt": "base"}})
     with pytest.raises(SceneError, match=r"growth.noise_model"):
         validate({"growth": {"noise_model": "gauss"}})
+
+
+def test_relax_profile_and_cost_statistics(tmp_path):
+    """Every relaxation lowers the total energy: the per-term drops sum to a positive number;
+    the cost statistics of a synthetic table have their closed-form values."""
+    import pandas as pd
+
+    from simulator import analysis
+    from simulator.run import simulate
+
+    out = simulate(validate({"lattice": {"rings": 4}, "primordium": {"axial": [0, 1]},
+                             "stop": {"area_ratio": 1.08, "area_total": None}}), tmp_path / "r")
+    t = pd.read_parquet(out / "tissue.parquet")
+    drops = t[[c for c in t if c.startswith("energy_drop_")]].iloc[1:]
+    assert len(drops) >= 2 and (drops.sum(axis=1) > 0).all()
+    assert t["displacement_max"].iloc[1:].gt(0).all() and np.isnan(t["displacement_max"].iloc[0])
+    assert t["displacement_cell"].iloc[1:].between(0, t["n_cells"].iloc[0] - 1).all()
+    syn = pd.DataFrame({"step": np.arange(11), "evaluations": [500] + [100] * 9 + [1000],
+                        "seconds": [5.0] + [1.0] * 9 + [10.0]})
+    st = analysis.cost_statistics(syn)
+    assert st["evaluations_median"] == 100 and st["evaluations_max"] == 1000 and st["hard_steps"] == 1
+    assert st["hard_time_share"] == pytest.approx(10 / 19) and st["top10_time_share"] == pytest.approx(10 / 19)
