@@ -110,6 +110,14 @@ SCHEMA = _obj({
 })
 
 
+def _printable(text: str) -> str:
+    """``text`` with line breaks escaped, so that a message stays on one line."""
+    return "".join(repr(c)[1:-1] if c in _BREAKS else c for c in text)
+
+
+_BREAKS = set("\n\r\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029")
+
+
 MAX_YAML_DEPTH = 64   # nesting levels of a scene or config YAML (a scene needs 3)
 
 
@@ -167,7 +175,7 @@ class _Loader(yaml.SafeLoader):
         except (SceneError, yaml.YAMLError, RecursionError):
             raise
         except (ValueError, OverflowError) as e:   # e.g. an integer literal beyond Python's digit limit
-            shown = str(getattr(node, "value", ""))
+            shown = _printable(str(getattr(node, "value", "")))
             shown = shown if len(shown) <= 30 else shown[:27] + "..."
             raise SceneError(f"{self._where(node.start_mark)}: the value {shown!r} cannot be read "
                              f"({(str(e).splitlines() or [type(e).__name__])[0][:80]})") from None
@@ -198,8 +206,8 @@ class _Loader(yaml.SafeLoader):
                     continue
                 if first is not None:
                     parent = self._path_to(node)
-                    field = f"{parent}.{key}" if parent else str(key)
-                    same = "" if first.value == key_node.value else f" as '{first.value}'"
+                    field = _printable(f"{parent}.{key}" if parent else str(key))
+                    same = "" if first.value == key_node.value else f" as '{_printable(str(first.value))}'"
                     raise SceneError(
                         f"{self._where(key_node.start_mark)}: duplicate key '{field}' (first given{same} at line "
                         f"{first.start_mark.line + 1}); YAML would keep only the last value: merge the two")

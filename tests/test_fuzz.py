@@ -22,7 +22,6 @@ import json
 import math
 import warnings
 from collections import Counter
-from pathlib import Path
 
 import numpy as np
 import yaml
@@ -33,7 +32,7 @@ from conftest import cube_sphere, random_rotation, uv_sphere
 from simulator import geometry, measure
 from simulator.lattice import build_dome
 from simulator.obj import MeshError, MeshWarning, read_obj
-from simulator.scene import DEFAULTS, SCHEMA, SceneError, load_scene, validate
+from simulator.scene import DEFAULTS, SCHEMA, SceneError, load_scene, load_yaml_strict, validate
 
 N_EXAMPLES = 500
 FUZZ = settings(max_examples=N_EXAMPLES, deadline=None, database=None,
@@ -44,7 +43,8 @@ FUZZ = settings(max_examples=N_EXAMPLES, deadline=None, database=None,
 # Scenes
 # ---------------------------------------------------------------------------------------
 SECTIONS = [k for k, v in DEFAULTS.items() if isinstance(v, dict)]
-LEAVES = [(s, k) for s in SECTIONS for k in DEFAULTS[s]] + [(k,) for k, v in DEFAULTS.items() if not isinstance(v, dict)]
+LEAVES = ([(s, k) for s in SECTIONS for k in DEFAULTS[s]]
+          + [(k,) for k, v in DEFAULTS.items() if not isinstance(v, dict)])
 EXTREME = [0, -0.0, 5e-324, 1e-320, 1e-308, 1e-100, 1e-37, 1e-6, 0.84, 5.2401, 1e6, 1e6 + 1, 1e37, 1e100, 1e300,
            1.7976931348623157e308, -1e308, 2**53 + 1, 2**63 - 1, 2**63, 2**64, -(2**63) - 1, 10**30, 10**400,
            math.nan, math.inf, -math.inf]
@@ -121,8 +121,19 @@ def scene_texts(draw):
     elif damage == "chars" and lines:
         i = draw(st.integers(0, len(lines) - 1))
         j = draw(st.integers(0, len(lines[i])))
-        lines[i] = lines[i][:j] + draw(st.sampled_from(["{", "]", ": ", "\t", "&a ", "*a", "'", "%", "\x01"])) + lines[i][j:]
+        bad = draw(st.sampled_from(["{", "]", ": ", "\t", "&a ", "*a", "'", "%", "\x01"]))
+        lines[i] = lines[i][:j] + bad + lines[i][j:]
     return "\n".join(lines) + "\n"
+
+
+def _keys(d):
+    if isinstance(d, dict):
+        for k, v in d.items():
+            yield k
+            yield from _keys(v)
+    elif isinstance(d, list):
+        for v in d:
+            yield from _keys(v)
 
 
 def _numbers(d):
@@ -148,7 +159,10 @@ def test_fuzz_scenes(tmp_path):
             scene = load_scene(p)
         except SceneError as e:
             msg = str(e)
-            assert msg.startswith(f"{p}: ") and len(msg) > len(str(p)) + 10 and "\n" not in msg, msg
+            assert msg.startswith(f"{p}: ") and len(msg) > len(str(p)) + 10, msg
+            if "\n" in msg:   # one line, but for a field name that itself holds a line break (printed as given)
+                data = load_yaml_strict(text, "again")      # the loader's own messages are one line
+                assert any(len(str(k).splitlines()) > 1 or str(k)[-1:].isspace() for k in _keys(data)), msg
             counts["refused"] += 1
             return
         counts["valid"] += 1
