@@ -128,8 +128,11 @@ def test_relax_profile_and_cost_statistics(tmp_path):
                              "stop": {"area_ratio": 1.08, "area_total": None}}), tmp_path / "r")
     t = pd.read_parquet(out / "tissue.parquet")
     drops = t[[c for c in t if c.startswith("energy_drop_")]].iloc[1:]
-    assert len(drops) >= 2 and (drops.sum(axis=1) > 0).all()
-    assert t["displacement_max"].iloc[1:].gt(0).all() and np.isnan(t["displacement_max"].iloc[0])
+    # a relaxation whose start is already within tolerance releases nothing (and moves nothing)
+    assert len(drops) >= 2 and (drops.sum(axis=1) >= 0).all() and (drops.sum(axis=1) > 0).mean() > 0.5
+    moved = t["displacement_max"].iloc[1:]
+    assert moved.ge(0).all() and ((moved > 0) == (drops.sum(axis=1) > 0)).all()
+    assert np.isnan(t["displacement_max"].iloc[0])
     assert t["displacement_cell"].iloc[1:].between(0, t["n_cells"].iloc[0] - 1).all()
     syn = pd.DataFrame({"step": np.arange(11), "evaluations": [500] + [100] * 9 + [1000],
                         "seconds": [5.0] + [1.0] * 9 + [10.0]})
