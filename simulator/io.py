@@ -523,8 +523,16 @@ def _unlink(path: Path) -> None:
 
 
 def remove_stale_tmp(folder: str | Path) -> None:
-    """Remove the temporary files that a killed write left in a run folder and its ``parts/``
-    (call it only while holding the folder's :class:`RunLock`)."""
+    """Remove the temporary files that a killed write left in a run folder and its ``parts/``.
+
+    Only the temporary names of this simulator's own files are removed (see ``_TMP``); call
+    it only while holding the folder's :class:`RunLock`.
+
+    Parameters
+    ----------
+    folder : str or path
+        The run folder.
+    """
     folder = Path(folder)
     for where in (folder, folder / "parts"):
         if where.is_dir():
@@ -540,6 +548,11 @@ def remove_parts(folder: str | Path) -> None:
 
     Call it only after ``run.json`` records the finished status: a kill at any point leaves a
     folder that is finished, whose resume calls this again.
+
+    Parameters
+    ----------
+    folder : str or path
+        The run folder.
     """
     folder = Path(folder)
     parts = folder / "parts"
@@ -559,8 +572,16 @@ def remove_parts(folder: str | Path) -> None:
 
 
 def remove_run(folder: str | Path) -> None:
-    """Remove the run held by a run folder of ours (``run --force``): ``parts/``, the tables,
-    then ``run.json``. The marker, the lock and any other file (an ``export/`` folder) stay."""
+    """Remove the run held by a run folder of ours (``run --force``).
+
+    ``parts/`` goes first (its checkpoint first), then the tables, then ``run.json``; the
+    marker, the lock and any other file (an ``export/`` folder, say) stay.
+
+    Parameters
+    ----------
+    folder : str or path
+        A run folder that :func:`claim_folder` accepted, locked by the caller.
+    """
     folder = Path(folder)
     parts = folder / "parts"
     if parts.is_dir():
