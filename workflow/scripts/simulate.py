@@ -1,5 +1,6 @@
 """Run one scene into its run folder (resuming an interrupted run of the same scene)."""
 import json
+import logging
 import shutil
 import sys
 from pathlib import Path
@@ -9,6 +10,11 @@ from simulator.scene import validate
 
 out = Path(snakemake.output.tissue).parent
 log = sys.stderr = open(snakemake.log[0], "w")   # kept open: a traceback lands in the log
+# the run's progress (logger simulator.run: a line every few steps or seconds) into the job log
+_handler = logging.StreamHandler(log)
+_handler.setFormatter(logging.Formatter("%(asctime)s %(name)s: %(message)s", "%Y-%m-%d %H:%M:%S"))
+logging.getLogger("simulator").addHandler(_handler)
+logging.getLogger("simulator").setLevel(logging.INFO)
 scene = validate(snakemake.params.scene, f"run {out.name}")
 status = out / "run.json"
 if status.exists():
