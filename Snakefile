@@ -18,6 +18,23 @@ if not config:
 validate(config, "workflow/schemas/config.schema.yaml")
 
 
+def _strict_configfiles():
+    """Snakemake's YAML reader keeps the last of two equal keys; refuse them (and anchors),
+    naming the line, as the simulator does for scenes."""
+    from pathlib import Path
+
+    from simulator.scene import SceneError, load_yaml_strict
+
+    for f in workflow.configfiles:
+        try:
+            load_yaml_strict(Path(f).read_text(), str(f))
+        except SceneError as e:
+            raise ValueError(str(e)) from None
+
+
+_strict_configfiles()
+
+
 include: "workflow/rules/common.smk"
 include: "workflow/rules/simulate.smk"
 include: "workflow/rules/analyse.smk"
