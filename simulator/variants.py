@@ -12,24 +12,31 @@ import pandas as pd
 from . import analysis
 
 
-def run_table(runs) -> pd.DataFrame:
-    """One row per run: parameters, status, end area and time, fitted r_g, locking at the end.
+def run_table(runs, areas=(850.0, 800.0)) -> pd.DataFrame:
+    """One row per run: parameters, status, end point and time, fitted r_g, height and
+    primordial area at the given tissue areas, and the locked fractions at the end.
 
     Parameters
     ----------
     runs : list of RunData
+    areas : tuple of float
+        Tissue areas A_T at which ``height_<A>`` and ``area_primordium_<A>`` are read
+        (NaN if the run ended before).
     """
     rows = []
     for r in runs:
         s = r.summary
         fit = analysis.growth_ratio(s) if len(s) > 2 else {"r_g": np.nan}
         last = s.iloc[-1]
+        at = {f"{c}_{a:g}": analysis.value_at_area(s, c, a) for a in areas for c in ("height", "area_primordium")}
         rows.append({"run": r.folder.name, "eta": r.eta, "kappa_f": r.rates[0], "kappa_s": r.rates[1],
+                     "mu_b": float(r.scene["mechanics"]["mu_b"]), "lam": float(r.scene["mechanics"]["lam"]),
+                     "division": bool(r.scene["division"]["enabled"]), "seed": int(r.scene["seed"]),
                      "status": r.status.get("status", "?"), "message": r.status.get("message", ""),
                      "steps": int(last["step"]), "time": float(last["time"]),
-                     "final_area_total": float(last["area_total"]), "r_g": float(fit["r_g"]),
+                     "final_area_total": float(last["area_total"]), "r_g": float(fit["r_g"]), **at,
                      **{c: float(last[c]) for c in s.columns if c.startswith("locked_")}})
-    return pd.DataFrame(rows)
+    return pd.DataFrame(rows).drop_duplicates("run").reset_index(drop=True)
 
 
 def claims_matrix(claims: dict[str, pd.DataFrame], runs: dict[str, pd.DataFrame]) -> pd.DataFrame:

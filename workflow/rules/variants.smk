@@ -34,6 +34,8 @@ rule variant_runs:
         lambda w: [f for s in CLAIM_SETS.values() for f in variant_files(w.study_variant, s, "summary.parquet")],
     output:
         RESULTS + "/variants/{study_variant}/runs.csv",
+    params:
+        settings=figure_params(),
     log:
         "logs/variants/{study_variant}/runs.log",
     localrule: True

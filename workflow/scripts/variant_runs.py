@@ -6,4 +6,5 @@ from simulator.plots import load_runs
 from simulator.variants import run_table
 
 log = sys.stderr = open(snakemake.log[0], "w")   # kept open: a traceback lands in the log
-io.write_csv(snakemake.output[0], run_table(load_runs(list(snakemake.input))))
+areas = (snakemake.params.settings["figures"]["area_stop"], snakemake.params.settings["claims"]["report_area"])
+io.write_csv(snakemake.output[0], run_table(load_runs(list(snakemake.input)), areas))
