@@ -17,6 +17,10 @@ if not config:
 
 validate(config, "workflow/schemas/config.schema.yaml")
 
+# `snakemake --report report.html`: this page opens the report (how to read the claims table
+# and the verification), every figure, table and data file carries its own caption
+report: "workflow/report/workflow.rst"
+
 
 def _strict_configfiles():
     """Snakemake's YAML reader keeps the last of two equal keys; refuse them (and anchors),

@@ -97,6 +97,11 @@ claims:                   # the paper's reference points and every threshold, ea
     c14_rho: {value: 0.8, reason: "'These trends ... remained intact': the same monotone rises as claims 4 and 5"}
     c15_relative_change: {value: 0.25, reason: "'does not have significant impact on the shape measure' unlike 'the wall based one, which can be susceptible': under a quarter of the wall-based change"}
     c17_rg_spread: {value: 0.10, reason: "'growth rates ... are unaffected by mechanical feedback, keeping the growth ratio fixed': fitted r_g within 10 % of eta 0's, as for A_p in claim 4"}
+real_tissue:              # fig_realTissue (ours): a real shoot apical meristem (MorphoGraphX 2.0, 0 h and 12 h;
+  # mgx2r test data, GPL-3: read in place, never copied into this repository; see its README.md)
+  meshes:
+    - ../shared/data/morphographx/mesh_meristem_full_T0.ply
+    - ../shared/data/morphographx/mesh_meristem_full_T12h.ply
 verification:             # `snakemake verify` (part of `all`): numerics, not physics
   base:                   # the reference scene of the work-precision study (noise off)
     lattice: {rings: 7}
@@ -138,3 +143,13 @@ verification:             # `snakemake verify` (part of `all`): numerics, not ph
     shrunk_wall: {lattice: {pinch_wall: 0.01}}
     nearly_flat: {lattice: {radius: 200.0}}
     no_barrier: {mechanics: {barrier_stiffness: 0.0}}
+    bending_1: {mechanics: {mu_b: 1.0}}
+    bending_3: {mechanics: {mu_b: 3.0}}
+    mu_0.1: {mechanics: {mu: 0.1}}
+    mu_10: {mechanics: {mu: 10.0}}
+    pressure_x3: {mechanics: {pressure: 0.0377625}}
+    pressure_x0.3: {mechanics: {pressure: 0.00377625}}
+    eta_32: {growth: {eta: 32.0}}
+    dt_16_euler: {growth: {integrator: euler, dt: 16.0}}
+    mixed_stiff: {mechanics: {mu_b: 3.0, pressure: 0.0377625}, growth: {eta: 32.0}}   # stiff bending, high P and feedback
+    mixed_soft: {mechanics: {mu: 0.1, pressure: 0.00377625}, growth: {kappa_f: 1.0}}  # soft walls, low P, fast primordium

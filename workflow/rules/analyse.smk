@@ -12,6 +12,7 @@ rule summarise:
     resources:
         mem_mb=1000,
         runtime=5,
+    localrule: True   # seconds per run: on SLURM it runs on the submit host, not as a job
     conda:
         "../envs/simulator.yaml"
     script:

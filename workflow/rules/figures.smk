@@ -40,6 +40,12 @@ FIGURES = {
     # ours
     "lockedFraction": {"eta_rg4.8": SUMMARY},
 }
+# ours: the real meristem of config key real_tissue (its meshes reach the plot through params)
+# beside the simulated dome; only where the configuration names real meshes
+FIGURE_EXTRA = {}
+if config.get("real_tissue", {}).get("meshes"):
+    FIGURES["realTissue"] = {"eta_rg4.8": SHAPES}
+    FIGURE_EXTRA["realTissue"] = {"real_tissue": config["real_tissue"]}
 
 
 for _label, _needs in FIGURES.items():
@@ -53,15 +59,17 @@ for _label, _needs in FIGURES.items():
             pdf=f"{RESULTS}/figures/{_label}.pdf",
             png=report(f"{RESULTS}/figures/{_label}.png", caption=f"../report/fig_{_label}.rst",
                        category="Figures"),
-            data=f"{RESULTS}/figures/{_label}.data.csv",
+            data=report(f"{RESULTS}/figures/{_label}.data.csv", caption=f"../report/fig_{_label}.rst",
+                        category="Data", subcategory="Figure data"),
         params:
             label=_label,
-            settings=figure_params(),
+            settings={**figure_params(), **FIGURE_EXTRA.get(_label, {})},
         log:
             f"logs/figures/{_label}.log",
         resources:
             mem_mb=2000,
             runtime=10,
+        localrule: True
         conda:
             "../envs/simulator.yaml"
         script:
@@ -76,7 +84,8 @@ rule fig_feedbackGrowthVariants:
         pdf=RESULTS + "/figures/feedbackGrowthVariants.pdf",
         png=report(RESULTS + "/figures/feedbackGrowthVariants.png", caption="../report/fig_feedbackGrowthVariants.rst",
                    category="Variants"),
-        data=RESULTS + "/figures/feedbackGrowthVariants.data.csv",
+        data=report(RESULTS + "/figures/feedbackGrowthVariants.data.csv",
+                    caption="../report/fig_feedbackGrowthVariants.rst", category="Data", subcategory="Figure data"),
     params:
         label="feedbackGrowthVariants",
         settings=figure_params(),
@@ -106,6 +115,7 @@ rule claims:
         settings=figure_params(),
     log:
         "logs/claims.log",
+    localrule: True
     conda:
         "../envs/simulator.yaml"
     script:

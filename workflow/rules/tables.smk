@@ -3,7 +3,8 @@
 
 rule tab_simulationparameters:
     output:
-        csv=report(RESULTS + "/tables/table_s1.csv", caption="../report/table_s1.rst", category="Tables"),
+        csv=report(RESULTS + "/tables/table_s1.csv", caption="../report/table_s1.rst", category="Data",
+                   subcategory="Tables"),
         md=RESULTS + "/tables/table_s1.md",
     params:
         base=config["base"],
@@ -13,6 +14,7 @@ rule tab_simulationparameters:
         replicates=config["replicates"],
     log:
         "logs/tables/table_s1.log",
+    localrule: True
     conda:
         "../envs/simulator.yaml"
     script:
@@ -23,13 +25,15 @@ rule tab_growthratiotable:
     input:
         set_files("rg_sweep", "summary.parquet"),
     output:
-        csv=report(RESULTS + "/tables/table_s2.csv", caption="../report/table_s2.rst", category="Tables"),
+        csv=report(RESULTS + "/tables/table_s2.csv", caption="../report/table_s2.rst", category="Data",
+                   subcategory="Tables"),
         md=RESULTS + "/tables/table_s2.md",
-        png=RESULTS + "/tables/table_s2.png",
+        png=report(RESULTS + "/tables/table_s2.png", caption="../report/table_s2.rst", category="Tables"),
     params:
         settings=figure_params(),
     log:
         "logs/tables/table_s2.log",
+    localrule: True
     conda:
         "../envs/simulator.yaml"
     script:
@@ -40,12 +44,14 @@ rule tab_runstatistics:
     input:
         all_run_files("tissue.parquet"),
     output:
-        csv=report(RESULTS + "/tables/run_statistics.csv", caption="../report/run_statistics.rst", category="Tables"),
+        csv=report(RESULTS + "/tables/run_statistics.csv", caption="../report/run_statistics.rst", category="Data",
+                   subcategory="Tables"),
         md=RESULTS + "/tables/run_statistics.md",
     params:
         benchmarks=RESULTS + "/benchmarks",
     log:
         "logs/tables/run_statistics.log",
+    localrule: True
     conda:
         "../envs/simulator.yaml"
     script:

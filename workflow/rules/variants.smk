@@ -17,7 +17,8 @@ rule variant_claims:
     input:
         unpack(variant_claim_inputs),
     output:
-        csv=RESULTS + "/variants/{study_variant}/claims.csv",
+        csv=report(RESULTS + "/variants/{study_variant}/claims.csv", caption="../report/claims.rst",
+                   category="Data", subcategory="Variant claims"),
         md=RESULTS + "/variants/{study_variant}/claims.md",
     params:
         settings=figure_params(),
@@ -33,7 +34,8 @@ rule variant_runs:
     input:
         lambda w: [f for s in CLAIM_SETS.values() for f in variant_files(w.study_variant, s, "summary.parquet")],
     output:
-        RESULTS + "/variants/{study_variant}/runs.csv",
+        report(RESULTS + "/variants/{study_variant}/runs.csv", caption="../report/variant_runs.rst",
+               category="Data", subcategory="Variant runs"),
     params:
         settings=figure_params(),
     log:

@@ -57,7 +57,8 @@ rule verify_workprecision:
         runs=expand(RESULTS + "/verification/runs/{case}/tissue.parquet", case=VERIFY),
         cells=expand(RESULTS + "/verification/runs/{case}/cells.parquet", case=VERIFY),
     output:
-        csv=RESULTS + "/verification/work_precision.csv",
+        csv=report(RESULTS + "/verification/work_precision.csv", caption="../report/verify_work_precision.rst",
+                   category="Data", subcategory="Verification"),
         png=report(RESULTS + "/verification/work_precision.png", caption="../report/verify_work_precision.rst",
                    category="Verification"),
         pdf=RESULTS + "/verification/work_precision.pdf",
@@ -65,6 +66,7 @@ rule verify_workprecision:
         cases=list(VERIFY),
     log:
         "logs/verify/work_precision.log",
+    localrule: True
     conda:
         "../envs/simulator.yaml"
     script:
@@ -75,7 +77,8 @@ rule verify_stability:
     input:
         expand(RESULTS + "/verification/runs/{case}/tissue.parquet", case=STABILITY),
     output:
-        csv=RESULTS + "/verification/stability.csv",
+        csv=report(RESULTS + "/verification/stability.csv", caption="../report/verify_stability.rst",
+                   category="Data", subcategory="Verification"),
         png=report(RESULTS + "/verification/stability.png", caption="../report/verify_stability.rst",
                    category="Verification"),
         pdf=RESULTS + "/verification/stability.pdf",
@@ -83,6 +86,7 @@ rule verify_stability:
         cases=list(STABILITY),
     log:
         "logs/verify/stability.log",
+    localrule: True
     conda:
         "../envs/simulator.yaml"
     script:
@@ -118,7 +122,8 @@ rule verify_paper_size:
         runs=expand(RESULTS + "/verification/runs/{case}/tissue.parquet", case=PAPER_SIZE),
         cells=expand(RESULTS + "/verification/runs/{case}/cells.parquet", case=PAPER_SIZE),
     output:
-        csv=RESULTS + "/verification/paper_size.csv",
+        csv=report(RESULTS + "/verification/paper_size.csv", caption="../report/verify_paper_size.rst",
+                   category="Data", subcategory="Verification"),
         png=report(RESULTS + "/verification/paper_size.png", caption="../report/verify_paper_size.rst",
                    category="Verification"),
         pdf=RESULTS + "/verification/paper_size.pdf",
@@ -127,6 +132,7 @@ rule verify_paper_size:
         areas=(_ps or {}).get("areas", []),
     log:
         "logs/verify/paper_size.log",
+    localrule: True
     conda:
         "../envs/simulator.yaml"
     script:

@@ -122,6 +122,13 @@ properties:
       area_points: {type: integer, minimum: 2}
       snapshot_areas: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 3, maxItems: 3}
       feedback_eta: {type: number, minimum: 0}
+  real_tissue:
+    type: object
+    additionalProperties: false
+    required: [meshes]
+    description: "fig_realTissue: real meristem meshes read in place (any format of simulator.mesh_formats), paths relative to the working folder"
+    properties:
+      meshes: {type: array, items: {type: string, minLength: 1}, minItems: 1}
   verification:
     type: object
     additionalProperties: false
