@@ -11,8 +11,10 @@
 # 3. clones this repository twice (with its uncommitted changes, less results/ logs/
 #    .snakemake/) and runs TARGET (fig_feedbackGrowth: 4 simulations, 4 summaries, 1 figure)
 #    with `--profile profiles/slurm` in one and plain `snakemake -j2` in the other;
-# 4. checks that every job went through SLURM and compares the run tables and the figure data
-#    (tests/cluster/compare_results.py).
+# 4. checks that the simulations (SLURM_RULES) went through SLURM with their rules' resources
+#    and that the sub-minute rules (LOCAL_RULES: summaries and the figure, `localrule: True`)
+#    ran on the submitting host instead of as SLURM jobs, and compares the run tables and the
+#    figure data (tests/cluster/compare_results.py).
 # Prints PASS/FAIL lines and `cluster: N passed, M failed`; exits non-zero on a failure. The
 # trap cancels any job left and stops the three daemons (by their PIDs) however it exits.
 # KEEP=1 keeps the work folder (it is kept anyway on a failure).
@@ -22,6 +24,8 @@ HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 SRC=$(git -C "$HERE" rev-parse --show-toplevel)
 TARGET=${TARGET:-fig_feedbackGrowth}
 FIGURE=${FIGURE:-feedbackGrowth}
+SLURM_RULES=${SLURM_RULES:-simulate}                         # the rules that must be SLURM jobs
+LOCAL_RULES=${LOCAL_RULES:-summarise,$TARGET}                # ... and those that must run locally
 CONFIG=config/ci.yaml
 SCENE=ci
 JOBS=${JOBS:-4}
@@ -207,9 +211,10 @@ T_SLURM=$(($(date +%s) - t0))
 [[ $rc != 0 ]] && tail -40 "$WORK/slurm.log"
 check "snakemake through the SLURM executor" $rc "$T_SLURM s"
 
-# every job must have been a SLURM job, asking for its rule's resources
+# every cluster job must have been a SLURM job, asking for its rule's resources; local rules local
 squeue -h --states=all -o '%i|%T|%k|%m|%l|%C' >"$WORK/squeue.txt" 2>&1
-count_checks "$(python "$HERE/check_slurm_jobs.py" "$WORK/slurm.log" <"$WORK/squeue.txt" 2>&1)"
+count_checks "$(python "$HERE/check_slurm_jobs.py" "$WORK/slurm.log" --slurm "$SLURM_RULES" \
+    --local "$LOCAL_RULES" <"$WORK/squeue.txt" 2>&1)"
 grep -q "Using profiles profiles/slurm" "$WORK/slurm.log"
 check "profiles/slurm (and profiles/default) applied" $? "$(grep -m1 '^Using profile' "$WORK/slurm.log")"
 

@@ -65,7 +65,7 @@ def main() -> int:
                    f"{len(paper_after)} paper files"))
     print(f"ci pipeline: snakemake all took {seconds:.0f} s")
     figs = sorted((ROOT / "results/ci/figures").glob("*.png"))
-    checks.append(("every figure rendered (25 of the paper, 2 of ours)", len(figs) == 27, f"{len(figs)} PNGs"))
+    checks.append(("every figure rendered (25 of the paper, 3 of ours)", len(figs) == 28, f"{len(figs)} PNGs"))
     t2 = pd.read_csv(ROOT / "results/ci/tables/table_s2.csv")
     cl = pd.read_csv(ROOT / "results/ci/claims.csv")
     if args.update_reference:
