@@ -12,6 +12,7 @@ continues from the last checkpoint with identical numbers.
 from __future__ import annotations
 
 import json
+import logging
 import sys
 import time
 from dataclasses import dataclass
@@ -273,6 +274,7 @@ def _heun(model: Model, tissue: Tissue, geo, M0, g1, kappa, dt, guess=None, exem
     return M0 + dt * rate, (float(per_cell[worst]), worst), res, res.vertices
 
 
+_LOG = logging.getLogger("simulator.run")
 MAX_HALVINGS = 64   # a Heun step is rejected at most down to growth.dt / MAX_HALVINGS
 
 
@@ -296,14 +298,18 @@ def _next_step(model: Model, stepper: dict, dt: float, error: float, A_T: float)
     ``growth.dt``; the area growth rate of the step just taken, for landing on the target."""
     proposal = model.dt
     if model.integrator == "heun" and model.max_error is not None and error > 0 and np.isfinite(error):
-        proposal = min(model.dt, dt * min(2.0, 0.9 * np.sqrt(model.max_error / error)))
+        # never below the rejection floor: a stiff state must not shrink the step without end
+        proposal = max(model.dt / MAX_HALVINGS, min(model.dt, dt * min(2.0, 0.9 * np.sqrt(model.max_error / error))))
     rate = None if stepper["area"] is None else (A_T - stepper["area"]) / stepper["last_dt"]
     return {"dt": float(proposal), "area": A_T, "rate": stepper.get("rate") if rate is None else float(rate),
             "last_dt": dt}
 
 
 def _record_shape(writer: io.PartWriter, tissue: Tissue) -> None:
-    """Queue the vertex positions and cell polygons of this step."""
+    """Queue the vertex positions and cell polygons of this step (``region_name``: the name of
+    the integer ``region`` code, dictionary-encoded by the Parquet writer)."""
+    from .tissue import REGION_NAMES
+
     topo = tissue.topology
     writer.add("vertices", {
         "step": np.full(tissue.n_vertices, tissue.step, np.int64),
@@ -315,7 +321,8 @@ def _record_shape(writer: io.PartWriter, tissue: Tissue) -> None:
         "cell": topo.fan_cell.astype(np.int64),
         "corner": (np.arange(topo.n_fan) - topo.offsets[topo.fan_cell]).astype(np.int64),
         "vertex": topo.fan_a.astype(np.int64),
-        "region": tissue.region[topo.fan_cell].astype(np.int8)})
+        "region": tissue.region[topo.fan_cell].astype(np.int8),
+        "region_name": np.array([REGION_NAMES[k] for k in sorted(REGION_NAMES)])[tissue.region[topo.fan_cell]]})
 
 
 LOG_EVERY_STEPS = 10       # off a terminal: one log line every this many steps ...
@@ -589,6 +596,7 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
                 or (stop["max_time"] is not None and tissue.time >= stop["max_time"]))
         dt = _step_size(model, stepper, A_T, target)
         extra, extra_s, rejected, failure, predicted, stop_message = 0, 0.0, 0, "", None, ""
+        over_tolerance = 0
         while True:
             kappa = noisy_rates(tissue.growth_rate, model.law.noise, draw, dt, model.law.noise_model)
             gstep = grow_tensor(geo.M, M0, geo.normal, geo.area, kappa, model.law, dt, exempt)
@@ -609,9 +617,16 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
             if model.max_error is None or error <= model.max_error:
                 break
             if dt / 2 < model.dt / MAX_HALVINGS:
-                cause = failure if error == float("inf") else f"its error estimate {error:.3g} at cell {error_cell}"
-                stop_message = (f"step {tissue.step + 1}: the Heun step was rejected down to dt = {dt:.3g} "
-                                f"(growth.dt / {MAX_HALVINGS}): {cause} (growth.max_error = {model.max_error:g})")
+                if error == float("inf"):   # the predictor's relaxation failed: the physics, not the stepping
+                    stop_message = (f"step {tissue.step + 1}: the Heun step was rejected down to dt = {dt:.3g} "
+                                    f"(growth.dt / {MAX_HALVINGS}): {failure} (growth.max_error = {model.max_error:g})")
+                    break
+                # a stiff state whose estimate will not fall below max_error at any admissible dt:
+                # take the floor step, flag it in the table and say so, instead of stopping the run
+                over_tolerance = 1
+                _LOG.warning("step %d: Heun error estimate %.3g at cell %d exceeds growth.max_error = %g even at "
+                             "dt = %.3g (growth.dt / %d); step taken, flagged in over_tolerance",
+                             tissue.step + 1, error, error_cell, model.max_error, dt, MAX_HALVINGS)
                 break
             dt, rejected = dt / 2, rejected + 1
         trow = tissue_row(tissue, geo, terms, result)
@@ -620,6 +635,7 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         trow["predictor_seconds"] = np.array([extra_s])
         trow["dt"] = np.array([float("nan") if done else dt])
         trow["rejected_steps"] = np.array([rejected])
+        trow["over_tolerance"] = np.array([over_tolerance])
         trow.update(locked_fractions(tissue, gstep.locked))
         trow.update({k: np.array([v]) for k, v in relax_profile(stepper.get("profile")).items()})
         writer.add("tissue", trow)
