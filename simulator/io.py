@@ -46,9 +46,12 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from . import __version__
+from . import columns as _columns
+from . import provenance as _provenance
 
 # Columns of tissue.parquet that hold wall times: the only ones two runs of one scene differ in.
 TIMING_COLUMNS = ["seconds", "predictor_seconds"]
@@ -125,22 +128,98 @@ def metadata(scene) -> dict[bytes, bytes]:
             b"seed": str(scene.seed).encode(), b"simulator_version": __version__.encode()}
 
 
+_RUN_TABLE = re.compile(r"^(tissue|cells|vertices|faces)(-\d{8})?\.parquet$")
+#: suffix of the provenance sidecar that :func:`write_csv` writes beside a CSV file
+PROVENANCE_SUFFIX = ".provenance.json"
+
+
+def _table_kind(path: Path, meta: dict[bytes, bytes]) -> str | None:
+    """The data-dictionary table (:mod:`simulator.columns`) a Parquet file holds, if known."""
+    name = Path(path).name
+    m = _RUN_TABLE.match(name)
+    if m is not None:
+        return m.group(1)
+    if name == "summary.parquet":
+        return "summary"
+    if b"mesh_kind" in meta:   # written by `plantdev measure`
+        return "measure"
+    return None
+
+
+def _categorical(col: pa.ChunkedArray, categories: tuple[str, ...]) -> pa.Array | pa.ChunkedArray:
+    """A string column as a dictionary-encoded one with the fixed ``categories`` (codes in
+    their order); the column as it is when it is not a string column of those categories."""
+    if not (pa.types.is_string(col.type) or pa.types.is_large_string(col.type)):
+        return col
+    values = pa.array(categories, pa.string())
+    flat = col.combine_chunks().cast(pa.string())
+    codes = pc.index_in(flat, value_set=values)
+    if codes.null_count != flat.null_count:
+        return col   # a value outside the categories: keep the strings
+    return pa.DictionaryArray.from_arrays(codes.cast(pa.int8()), values)
+
+
+def _documented(table: pa.Table, kind: str | None) -> pa.Table:
+    """Attach the data dictionary to a table: ``unit`` and ``description`` field metadata on
+    every documented column, categorical columns dictionary-encoded. Undocumented columns
+    are left as they are."""
+    arrays, fields = [], []
+    for field, col in zip(table.schema, table.columns):
+        entry = _columns.describe(field.name, kind)
+        if entry is not None:
+            if entry.categories:
+                col = _categorical(col, entry.categories)
+                field = pa.field(field.name, col.type, field.nullable, field.metadata)
+            field = field.with_metadata({**(field.metadata or {}), b"unit": entry.unit.encode(),
+                                         b"description": entry.description.encode()})
+        arrays.append(col)
+        fields.append(field)
+    return pa.Table.from_arrays(arrays, schema=pa.schema(fields, metadata=table.schema.metadata))
+
+
+def _provenance_metadata(meta: dict[bytes, bytes]) -> dict[bytes, bytes]:
+    """Schema metadata of :func:`simulator.provenance.output_provenance` (the seed of a run
+    table's scene stands in when the process named no seeds)."""
+    prov = _provenance.output_provenance()
+    if not prov.get("seeds") and b"seed" in meta:
+        try:
+            prov["seeds"] = [int(meta[b"seed"].decode())]
+        except ValueError:
+            pass
+    return _provenance.parquet_metadata(prov)
+
+
 def write_table(path: Path, columns: dict | pa.Table, meta: dict[bytes, bytes] | None = None) -> None:
-    """Write a Parquet table atomically (zstd-compressed)."""
+    """Write a Parquet table atomically (zstd-compressed).
+
+    Every documented column (:mod:`simulator.columns`) carries its ``unit`` and
+    ``description`` as field metadata (categorical ones, ``region_name``, are
+    dictionary-encoded), and the schema metadata gets ``meta`` and the provenance keys of
+    :func:`simulator.provenance.output_provenance` (``version``, ``commit``, ``dirty``,
+    ``config_hash``, ``seeds``, ``written_at``).
+    """
     table = columns if isinstance(columns, pa.Table) else pa.table(columns)
-    if meta:
-        table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
+    merged = {**(table.schema.metadata or {}), **(meta or {})}
+    table = _documented(table, _table_kind(path, merged))
+    merged.update(_provenance_metadata(merged))
+    table = table.replace_schema_metadata(merged)
     _atomic_write(path, lambda tmp: pq.write_table(table, tmp, compression="zstd"))
 
 
 def write_frame(path: Path, frame, meta: dict[bytes, bytes] | None = None) -> None:
-    """Write a pandas DataFrame as Parquet, atomically."""
+    """Write a pandas DataFrame as Parquet, atomically (see :func:`write_table`)."""
     write_table(path, pa.Table.from_pandas(frame, preserve_index=False), meta)
 
 
 def write_csv(path: Path, frame, **kw) -> None:
-    """Write a pandas DataFrame as CSV, atomically (floats with 10 significant digits)."""
+    """Write a pandas DataFrame as CSV, atomically (floats with 10 significant digits), and
+    its provenance beside it as ``<file>.provenance.json``: the keys of
+    :func:`simulator.provenance.output_provenance`, the file name, the number of rows and the
+    unit of every documented column (:mod:`simulator.columns`)."""
     _atomic_write(path, lambda tmp: frame.to_csv(tmp, index=False, float_format="%.10g", **kw))
+    side = _provenance.output_provenance()
+    side.update(file=Path(path).name, rows=int(len(frame)), units=_columns.units(frame.columns))
+    write_json(Path(f"{path}{PROVENANCE_SUFFIX}"), side)
 
 
 def write_text(path: Path, text: str) -> None:

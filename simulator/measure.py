@@ -130,7 +130,12 @@ def cell_rows(tissue: Tissue, geo: CellGeometry, M0: np.ndarray, growth_step=Non
     M0 : ndarray (n, 3, 3)
         Rest shapes in the cells' current planes (:func:`current_rest_tensor`).
     growth_step : simulator.growth.TensorGrowthStep, optional
+
+    Every column is documented in :mod:`simulator.columns`; ``region_name`` is the name of
+    the integer ``region`` code (the Parquet writer dictionary-encodes it).
     """
+    from .tissue import REGION_NAMES
+
     n = tissue.n_cells
     r, o = radial_frame(geo.centroid, geo.normal, tissue.top_cell)
     ux, uy = geometry.intrinsic_frame(geo.normal)
@@ -140,6 +145,7 @@ def cell_rows(tissue: Tissue, geo: CellGeometry, M0: np.ndarray, growth_step=Non
         "time": np.full(n, tissue.time),
         "cell": np.arange(n, dtype=np.int64),
         "region": tissue.region.astype(np.int8),
+        "region_name": np.array([REGION_NAMES[k] for k in sorted(REGION_NAMES)])[tissue.region],
         "area": geo.area,
         "perimeter": geo.perimeter,
         "roundness": geometry.roundness(geo.area, geo.perimeter),

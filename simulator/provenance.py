@@ -12,10 +12,19 @@
    dirty flag of the source tree in ``_build_info.json`` next to this module (see
    ``setup.py``).
 3. Neither: the commit is ``"unknown"`` and ``dirty`` is ``None``.
+
+Every output carries it (:func:`output_provenance`): the Parquet writers of
+:mod:`simulator.io` put it into the file's schema metadata, and :func:`simulator.io.write_csv`
+writes it beside the CSV as ``<file>.provenance.json``. A process that writes outputs of a
+pipeline names what they derive from once, with :func:`set_output_context` (the workflow
+scripts pass the hash of the Snakemake configuration, :func:`config_hash`, and the seeds
+of the inputs they read, :func:`input_seeds`).
 """
 from __future__ import annotations
 
 import argparse
+import datetime
+import hashlib
 import json
 import os
 import subprocess
@@ -128,3 +137,117 @@ class VersionAction(argparse.Action):
     def __call__(self, parser, namespace, values, option_string=None):
         print(version_text())   # on stdout, like argparse's own version action
         parser.exit()
+
+
+# ---------------------------------------------------------------------------------------
+# Provenance of outputs
+# ---------------------------------------------------------------------------------------
+_CONTEXT: dict = {}
+_CACHED: dict | None = None
+
+
+def config_hash(config: dict) -> str:
+    """The identity of a configuration: SHA-256 of its canonical JSON (sorted keys).
+
+    Parameters
+    ----------
+    config : dict
+        A configuration, e.g. ``snakemake.config`` (values that are not JSON are written
+        as their ``str``).
+
+    Returns
+    -------
+    str
+        64 hexadecimal digits.
+    """
+    text = json.dumps(config, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def input_seeds(files) -> list[int]:
+    """The seeds behind the input files, sorted: for a file with a provenance sidecar
+    (``<file>.provenance.json``, :func:`simulator.io.write_csv`) its ``seeds``, otherwise the
+    seed of the run folder holding it (its ``run.json`` scene).
+
+    Parameters
+    ----------
+    files : iterable of path
+        Files read (``summary.parquet`` of run folders, CSV files of the pipeline ...);
+        files with neither are skipped.
+    """
+    seeds, seen = set(), set()
+    for f in files:
+        f = Path(f)
+        side = Path(f"{f}.provenance.json")
+        try:
+            if side.is_file():
+                seeds.update(int(s) for s in json.loads(side.read_text()).get("seeds") or [])
+                continue
+            if f.parent in seen:
+                continue
+            seen.add(f.parent)
+            seeds.add(int(json.loads(json.loads((f.parent / "run.json").read_text())["scene"])["seed"]))
+        except (OSError, ValueError, KeyError, TypeError, AttributeError):
+            continue
+    return sorted(seeds)
+
+
+def set_output_context(config: dict | None = None, *, inputs=None, seeds=None, **extra) -> None:
+    """Name, for every output this process writes from now on, what it derives from.
+
+    Parameters
+    ----------
+    config : dict, optional
+        The configuration (``snakemake.config``): its :func:`config_hash` is recorded.
+    inputs : iterable of path, optional
+        Files of the run folders read: their seeds (:func:`input_seeds`) are recorded.
+    seeds : list of int, optional
+        The seeds, if not taken from ``inputs``.
+    **extra
+        Further keys (JSON values) to record, e.g. ``scene_hash``.
+    """
+    _CONTEXT.clear()
+    if config is not None:
+        _CONTEXT["config_hash"] = config_hash(config)
+    if seeds is None and inputs is not None:
+        seeds = input_seeds(inputs)
+    if seeds is not None:
+        _CONTEXT["seeds"] = [int(s) for s in seeds]
+    _CONTEXT.update(extra)
+
+
+def _code_state() -> dict:
+    """:func:`provenance`, asked once per process (every output of a process shares it)."""
+    global _CACHED
+    if _CACHED is None:
+        _CACHED = provenance()
+    return dict(_CACHED)
+
+
+def output_provenance(**extra) -> dict:
+    """What an output carries: ``version``, ``commit``, ``dirty``, ``config_hash`` (None
+    outside a pipeline), ``seeds`` (a list; empty when unknown), ``written_at`` (UTC, ISO
+    8601) and whatever :func:`set_output_context` and ``extra`` add.
+
+    Returns
+    -------
+    dict
+        JSON-serialisable.
+    """
+    p = _code_state()
+    out = {"version": p["version"], "commit": p["commit"], "dirty": p["dirty"], "config_hash": None,
+           "seeds": []}
+    out.update(_CONTEXT)
+    out.update({k: v for k, v in extra.items() if v is not None})
+    out["written_at"] = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    return out
+
+
+#: the keys :func:`output_provenance` gives every output
+PROVENANCE_KEYS = ("version", "commit", "dirty", "config_hash", "seeds", "written_at")
+
+
+def parquet_metadata(prov: dict) -> dict[bytes, bytes]:
+    """:func:`output_provenance` as Parquet schema metadata: one key each, strings as they
+    are, other values as JSON (``dirty``: ``true``/``false``/``null``; ``seeds``: a list)."""
+    return {k.encode(): (v if isinstance(v, str) else json.dumps(v)).encode() for k, v in prov.items()}
