@@ -2,10 +2,11 @@
 import sys
 from pathlib import Path
 
-from simulator import io
+from simulator import io, provenance
 from simulator.tables import run_statistics, to_markdown
 
 log = sys.stderr = open(snakemake.log[0], "w")   # kept open: a traceback lands in the log
+provenance.set_output_context(snakemake.config, inputs=snakemake.input)   # config hash and seeds in every output
 t = run_statistics([Path(f).parent for f in snakemake.input], Path(snakemake.params.benchmarks))
 io.write_csv(snakemake.output.csv, t)
 total = t["wall_seconds"].sum()

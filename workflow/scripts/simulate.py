@@ -5,11 +5,13 @@ import shutil
 import sys
 from pathlib import Path
 
+from simulator import provenance
 from simulator.run import simulate
 from simulator.scene import validate
 
 out = Path(snakemake.output.tissue).parent
 log = sys.stderr = open(snakemake.log[0], "w")   # kept open: a traceback lands in the log
+provenance.set_output_context(snakemake.config)   # the config hash in the run tables (their seed is the scene's)
 # the run's progress (logger simulator.run: a line every few steps or seconds) into the job log
 _handler = logging.StreamHandler(log)
 _handler.setFormatter(logging.Formatter("%(asctime)s %(name)s: %(message)s", "%Y-%m-%d %H:%M:%S"))

@@ -3,10 +3,11 @@ import sys
 
 import pandas as pd
 
-from simulator import io
+from simulator import io, provenance
 from simulator.variants import claims_matrix, matrix_markdown, render_matrix
 
 log = sys.stderr = open(snakemake.log[0], "w")   # kept open: a traceback lands in the log
+provenance.set_output_context(snakemake.config, inputs=snakemake.input)   # config hash and seeds in every output
 claims = {v: pd.read_csv(f) for v, f in zip(snakemake.params.variants, snakemake.input.claims)}
 runs = {v: pd.read_csv(f) for v, f in zip(snakemake.params.variants, snakemake.input.runs)}
 m = claims_matrix(claims, runs)

@@ -2,11 +2,12 @@
 import sys
 from pathlib import Path
 
-from simulator import io, verify
+from simulator import io, provenance, verify
 from simulator.plots import apply_style
 from simulator.plots.supplement import paper_size_figure
 
 log = sys.stderr = open(snakemake.log[0], "w")   # kept open: a traceback lands in the log
+provenance.set_output_context(snakemake.config, inputs=snakemake.input)   # config hash and seeds in every output
 folders = {c: Path(f).parent for c, f in zip(snakemake.params.cases, snakemake.input.runs)}
 d = verify.paper_size(folders, snakemake.params.areas)
 io.write_csv(snakemake.output.csv, d)
