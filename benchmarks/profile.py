@@ -1,0 +1,100 @@
+"""Where the relaxation time of a run goes (issue 10, part 1).
+
+    python benchmarks/profile.py RUN_DIR [RUN_DIR ...]        # runs already made
+    python benchmarks/profile.py --simulate 10 20 40            # fresh runs of the paper scene, eta 8
+
+For every run it prints the distribution of energy evaluations per step (median, p90,
+max), the number of *hard* steps (more than simulator.analysis.HARD_FACTOR times the
+median) and their share of the relaxation time, the share of the costliest 10 % of the
+steps, and what the hard steps have in common against the ordinary ones: the largest
+vertex displacement, the energy released (total and the barrier's share), and the
+shortest wall and smallest fan angle after the step. Fresh runs go to benchmarks/out/.
+The machine's load average is printed: timings taken under load are not timings.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from simulator import analysis  # noqa: E402
+
+
+def profile(run_dir: Path) -> dict:
+    t = pd.read_parquet(run_dir / "tissue.parquet")
+    cost = analysis.step_cost(t).set_index("step")
+    stats = analysis.cost_statistics(t)
+    rows = t.set_index("step").loc[cost.index]
+    drops = [c for c in rows if c.startswith("energy_drop_")]
+    released = rows[drops].sum(axis=1) if drops else pd.Series(np.nan, index=rows.index)
+    barrier = rows["energy_drop_barrier"] / released.where(released != 0) if "energy_drop_barrier" in rows else np.nan
+
+    def describe(mask):
+        if not mask.any():
+            return "none"
+        sub = rows[mask]
+        part = [f"{int(mask.sum())} steps", f"evaluations {cost.loc[mask, 'evaluations'].median():.0f} (median)"]
+        if "displacement_max" in sub:
+            part.append(f"largest displacement {sub['displacement_max'].median():.3g}")
+        part.append(f"energy released {released[mask].median():.3g}")
+        if isinstance(barrier, pd.Series):
+            part.append(f"barrier share {barrier[mask].median():.2f}")
+        part.append(f"shortest wall {sub['min_wall'].median():.3g}, smallest fan angle {sub['min_fan_angle'].median():.3g} deg")
+        return ", ".join(part)
+
+    hard = cost["hard"]
+    return {"run": run_dir.name, "cells": int(t["n_cells"].iloc[0]), "steps": int(len(cost)),
+            "relax_seconds": float(cost["seconds"].sum()), **stats,
+            "hard": describe(hard), "ordinary": describe(~hard)}
+
+
+def simulate_paper(L: int, out: Path) -> Path:
+    from simulator.run import simulate
+    from simulator.scene import validate
+
+    q = -max(1, round(3 * (L - 1) / 9))
+    scene = validate({"lattice": {"rings": L}, "primordium": {"axial": [q, -q + 1 if L > 3 else 0]},
+                      "growth": {"eta": 8.0, "dt": 4.0},
+                      "stop": {"area_total": None, "area_ratio": 850.0 / 665.0, "max_steps": 1500},
+                      "output": {"vertices_every": 1000}})
+    folder = out / f"profile_L{L}"
+    if not (folder / "tissue.parquet").exists():
+        simulate(scene, folder, progress=False, keep_partial=True)
+    return folder
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("runs", nargs="*", type=Path)
+    ap.add_argument("--simulate", nargs="*", type=int, default=[], metavar="L")
+    a = ap.parse_args()
+    out = ROOT / "benchmarks/out"
+    out.mkdir(parents=True, exist_ok=True)
+    folders = list(a.runs)
+    for L in a.simulate:
+        t0 = time.perf_counter()
+        folders.append(simulate_paper(L, out))
+        print(f"L = {L}: simulated in {time.perf_counter() - t0:.0f} s", flush=True)
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    rows = [profile(f) for f in folders]
+    for r in rows:
+        print(f"\n{r['run']} ({r['cells']} cells, {r['steps']} steps, {r['relax_seconds']:.1f} s of relaxation)")
+        print(f"  evaluations per step: median {r['evaluations_median']:.0f}, p90 {r['evaluations_p90']:.0f}, "
+              f"max {r['evaluations_max']:.0f}")
+        print(f"  hard steps: {r['hard_steps']}, {100 * r['hard_time_share']:.0f} % of the time; "
+              f"costliest 10 % of steps: {100 * r['top10_time_share']:.0f} %")
+        print(f"  hard:     {r['hard']}\n  ordinary: {r['ordinary']}")
+    pd.DataFrame(rows).to_csv(out / "profile.csv", index=False)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
