@@ -214,8 +214,10 @@ COLUMNS: tuple[Column, ...] = (
     _c("energy_drop_barrier", ENERGY, "barrier energy released by the relaxation into the step",
        *_TISSUE_SUMMARY),
     # --------------------------------------------------------------------- cells, per cell per step
-    _c("area", AREA, "cell area (cartoon figures: of the drawn cell)", "cells", "measure", "figures"),
-    _c("perimeter", LENGTH, "cell perimeter (length of the cell's outline)", "cells", "measure"),
+    _c("area", AREA, "cell area (cartoon figures: of the drawn cell; figure realTissue: in the mesh's length "
+       "unit^2 on the rows of source real)", "cells", "measure", "figures"),
+    _c("perimeter", LENGTH, "cell perimeter (length of the cell's outline; figure realTissue: in the mesh's "
+       "length unit on the rows of source real)", "cells", "measure", "figures"),
     _c("roundness", DIMENSIONLESS, "roundness 2 sqrt(pi A) / perimeter: 1 for a disc, 0.952 for a regular "
        "hexagon (cellroundness: the region mean)", "cells", "measure", "figures"),
     _c("M_xx", MOMENT, "shape matrix M (second moment of the cell's area about its centroid), xx component in "
@@ -230,8 +232,10 @@ COLUMNS: tuple[Column, ...] = (
        "figures"),
     _c("M0_yy", MOMENT, "rest shape M0, yy component in the cell's intrinsic tangent frame", "cells",
        "figures"),
-    _c("M_major", MOMENT, "larger in-plane eigenvalue of the shape matrix M", "cells", "measure", "figures"),
-    _c("M_minor", MOMENT, "smaller in-plane eigenvalue of the shape matrix M", "cells", "measure", "figures"),
+    _c("M_major", MOMENT, "larger in-plane eigenvalue of the shape matrix M (figure realTissue: mesh length^4 "
+       "on the rows of source real)", "cells", "measure", "figures"),
+    _c("M_minor", MOMENT, "smaller in-plane eigenvalue of the shape matrix M (figure realTissue: mesh "
+       "length^4 on the rows of source real)", "cells", "measure", "figures"),
     _c("M0_major", MOMENT, "larger in-plane eigenvalue of the rest shape M0", "cells", "figures"),
     _c("M0_minor", MOMENT, "smaller in-plane eigenvalue of the rest shape M0", "cells", "figures"),
     _c("M_axis_x", DIMENSIONLESS, "x component of the unit major axis of M", "cells", "figures"),
@@ -284,11 +288,12 @@ COLUMNS: tuple[Column, ...] = (
     _c("r_g", DIMENSIONLESS, "fitted growth ratio r_g = kappa*_f / kappa*_s (NaN if a fit fails)",
        "summary", "table_s2", "variant_runs", "work_precision"),
     # --------------------------------------------------------------------- measure (general entries)
-    _c("label", ID, "the cell's label in the mesh (MorphoGraphX label, or 1.. in the order read)", "measure"),
+    _c("label", ID, "the cell's label in the mesh (MorphoGraphX label, or 1.. in the order read)", "measure",
+       "figures"),
     _c("sides", COUNT, "number of outline vertices of the cell", "measure"),
     _c("M_trace", MOMENT, "trace of the shape matrix (M_major + M_minor)", "measure"),
     _c("M_det", "cell sides^8", "determinant of the in-plane shape matrix (M_major x M_minor)", "measure"),
-    _c("shape_anisotropy", DIMENSIONLESS, "(M_major - M_minor) / (M_major + M_minor)", "measure"),
+    _c("shape_anisotropy", DIMENSIONLESS, "(M_major - M_minor) / (M_major + M_minor)", "measure", "figures"),
     _c("border", BOOLEAN, "the cell has an edge on the mesh's open border (its curvature is not meaningful)",
        "measure"),
     # --------------------------------------------------------------------- figures' data
@@ -386,6 +391,11 @@ COLUMNS: tuple[Column, ...] = (
     _c("wall_length", LENGTH, "length of the shrunk wall", "figures"),
     _c("lambda_major", MOMENT, "larger eigenvalue of the cell's shape matrix", "figures"),
     _c("lambda_minor", MOMENT, "smaller eigenvalue of the cell's shape matrix", "figures"),
+    _c("group", TEXT, "the curve the row belongs to (real <sample>, simulated A_T <area>)", "figures"),
+    _c("source", TEXT, "where the cell comes from: real (a MorphoGraphX mesh) or simulated", "figures"),
+    _c("sample", TEXT, "the real mesh's file name without suffix", "figures"),
+    _c("cells_total", COUNT, "number of cells of the mesh or tissue, border or rim cells included", "figures"),
+    _c("area_norm", DIMENSIONLESS, "cell area over the median cell area of its group", "figures"),
     _c("lambda_major_rel_change", DIMENSIONLESS, "lambda_major over its undistorted value, minus 1",
        "figures"),
     _c("lambda_minor_rel_change", DIMENSIONLESS, "lambda_minor over its undistorted value, minus 1",
@@ -506,6 +516,8 @@ PATTERNS: tuple[Column, ...] = (
            ("summary", "figures"), pattern=True),
     Column(r"(?P<base>.+)_(?P<area>\d+(?:\.\d+)?)", SAME_AS_BASE, "{base} at the tissue area A_T given by "
            "the suffix (NaN if the run ended before it)", ("variant_runs",), pattern=True),
+    Column(r"ecdf_(?P<base>.+)", DIMENSIONLESS, "empirical cumulative distribution of {base} within the row's "
+           "group: the fraction of its cells with a value <= this one", ("figures",), pattern=True),
     Column(rf"mean_area_({_REGIONS})", AREA, "mean cell area of the region", ("summary",), pattern=True),
     Column(rf"roundness_({_REGIONS})", DIMENSIONLESS, "mean roundness of the region's cells",
            ("summary",), pattern=True),
@@ -611,6 +623,25 @@ def units(columns, table: str | None = None) -> dict[str, str]:
         if e is not None:
             out[str(c)] = e.unit
     return out
+
+
+_FILE_TABLES = {"summary.parquet": "summary", "table_s1.csv": "table_s1", "table_s2.csv": "table_s2",
+                "run_statistics.csv": "run_statistics", "work_precision.csv": "work_precision",
+                "stability.csv": "stability", "quasi_static.csv": "quasi_static", "paper_size.csv": "paper_size",
+                "claims.csv": "claims", "runs.csv": "variant_runs", "claims_matrix.csv": "claims_matrix"}
+
+
+def table_of(path) -> str | None:
+    """The table a file of the project holds, from its name (None if not known): a run
+    folder's ``<table>.parquet``, ``summary.parquet``, a figure's ``<label>.data.csv``, the
+    tables, verification, claims and variant CSV files of the pipeline."""
+    name = str(path).replace("\\", "/").rsplit("/", 1)[-1]
+    m = re.fullmatch(r"(tissue|cells|vertices|faces)(-\d{8})?\.parquet", name)
+    if m is not None:
+        return m.group(1)
+    if name.endswith(".data.csv"):
+        return "figures"
+    return _FILE_TABLES.get(name)
 
 
 def count() -> int:

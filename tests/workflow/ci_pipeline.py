@@ -49,10 +49,47 @@ def numbers(text: str) -> np.ndarray:
     return np.array([float(x) for x in re.findall(r"-?\d+\.?\d*(?:e-?\d+)?", str(text))])
 
 
+def undocumented_columns(root: Path) -> dict[str, list[str]]:
+    """Every CSV and Parquet file under ``root`` -> its columns that the data dictionary
+    (simulator.columns) lacks; only files with such columns are listed."""
+    import pyarrow.parquet as pq
+
+    from simulator import columns
+
+    out = {}
+    for f in sorted(root.rglob("*")):
+        if f.suffix not in (".csv", ".parquet") or not f.is_file():
+            continue
+        names = pq.read_schema(f).names if f.suffix == ".parquet" else list(pd.read_csv(f, nrows=0).columns)
+        missing = columns.undocumented(names, columns.table_of(f))
+        if missing:
+            out[str(f.relative_to(ROOT))] = missing
+    return out
+
+
+def columns_check() -> tuple[str, bool, str]:
+    """The check that every table of the CI configuration is documented; prints the gaps."""
+    root = ROOT / "results/ci"
+    files = [f for f in root.rglob("*") if f.suffix in (".csv", ".parquet")]
+    gaps = undocumented_columns(root)
+    names = sorted({c for v in gaps.values() for c in v})
+    for f, cols in gaps.items():
+        print(f"undocumented columns in {f}: {', '.join(cols)}")
+    return ("every column of every CSV/Parquet under results/ci is in the data dictionary (simulator/columns.py)",
+            bool(files) and not gaps,
+            f"{len(files)} files; " + (f"{len(names)} undocumented: {', '.join(names)}" if names else "none undocumented"))
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--update-reference", action="store_true")
+    ap.add_argument("--columns-only", action="store_true",
+                    help="only check the data dictionary against the existing results/ci (no snakemake)")
     args = ap.parse_args()
+    if args.columns_only:
+        name, ok, detail = columns_check()
+        print(f"{'PASS' if ok else 'FAIL'}  {name}  {detail}")
+        return 0 if ok else 1
     checks: list[tuple[str, bool, str]] = []
     for d in ("results/ci/runs/ci", "results/ci/figures", "results/ci/tables", "results/ci/claims.csv"):
         p = ROOT / d
@@ -66,6 +103,7 @@ def main() -> int:
     print(f"ci pipeline: snakemake all took {seconds:.0f} s")
     figs = sorted((ROOT / "results/ci/figures").glob("*.png"))
     checks.append(("every figure rendered (25 of the paper, 3 of ours)", len(figs) == 28, f"{len(figs)} PNGs"))
+    checks.append(columns_check())
     t2 = pd.read_csv(ROOT / "results/ci/tables/table_s2.csv")
     cl = pd.read_csv(ROOT / "results/ci/claims.csv")
     if args.update_reference:
