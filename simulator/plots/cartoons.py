@@ -140,8 +140,8 @@ def draw_single_cell_growth(ax, res, cax=None, cmap="viridis", title=None, inset
     ax.set_xlim(-lim, lim + (1.9 if inset else 0.0))
     ax.set_ylim(-lim, lim)
     ax.set_aspect("equal")
-    ax.set_xlabel("x (cell side = 1)")
-    ax.set_ylabel("y")
+    ax.set_xlabel("x (cell sides)")
+    ax.set_ylabel("y (cell sides)")
     if title:
         ax.set_title(title)
     handles = [Line2D([], [], color="0.55", lw=4, alpha=0.5, label="rest polygon"),
@@ -220,8 +220,8 @@ def draw_cell_with_rest(ax, poly2, M2, M02, scale, title=None):
     ax.set_xlim(-lim, lim)
     ax.set_ylim(-lim, lim)
     ax.set_aspect("equal")
-    ax.set_xlabel("in-plane $u_x$")
-    ax.set_ylabel("in-plane $u_y$")
+    ax.set_xlabel("in-plane $u_x$ (cell sides)")
+    ax.set_ylabel("in-plane $u_y$ (cell sides)")
     ax.legend(loc="upper left", fontsize=6)
     if title:
         ax.set_title(title)
@@ -249,8 +249,8 @@ def compressiveFeedback(runs, params):
     ax.scatter(steps["eta"], steps["rate_y"], c=steps["eta"], cmap="viridis", vmin=0, vmax=max(ETAS), s=18,
                marker="s", zorder=3, edgecolors="k", linewidths=0.3)
     ax.axhline(0, color="0.7", lw=0.6)
-    ax.set_xlabel(r"feedback $\eta$")
-    ax.set_ylabel(r"rest-shape growth $dM^0/dt$, $(\cdot)_+$")
+    ax.set_xlabel(r"feedback $\eta$ (dimensionless)")
+    ax.set_ylabel("rest-shape growth $dM^0/dt$, $(\\cdot)_+$\n(cell sides$^4$ per growth time)")
     ax.set_title("(b)")
     ax.legend(fontsize=6)
     s = steps.iloc[0]
@@ -317,8 +317,8 @@ def cellDistorted2d(runs, params):
         ax.set_aspect("equal")
         ax.set_xlim(centre[0] - 3.3, centre[0] + 3.3)
         ax.set_ylim(centre[1] - 3.3, centre[1] + 3.3)
-        ax.set_xlabel("x (cell side = 1)")
-        ax.set_ylabel("y")
+        ax.set_xlabel("x (cell sides)")
+        ax.set_ylabel("y (cell sides)")
         ax.set_title(f"({lab}) wall length {np.linalg.norm(X[i] - X[j]):.2f}")
     fig.legend(handles=[Line2D([], [], color="#2166ac", label="shape matrix $M$"),
                         Line2D([], [], color="0.55", ls="--", label="undistorted $M$ (shaded cells)"),

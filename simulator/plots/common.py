@@ -13,6 +13,20 @@ import pandas as pd  # noqa: E402
 from .. import analysis, io  # noqa: E402
 
 STYLE = Path(__file__).with_name("paper.mplstyle")
+
+# units of every axis: lengths in cell sides (the side of an initial hexagon is 1), time in
+# growth time (the unit of the rates kappa), stresses in stress units (shear modulus mu = 1)
+LENGTH = "cell sides"
+AREA = "cell sides$^2$"
+TIME = "growth time"
+STRESS = "stress units, $\\mu$ = 1"
+RATE = "1/growth time"
+AT = "tissue area $A_T$ (cell sides$^2$)"
+HEIGHT = "height $h$ (cell sides)"
+AP = "primordial area $A_p$ (cell sides$^2$)"
+# Okabe-Ito: distinguishable under the common colour-vision deficiencies
+OI_BLUE, OI_ORANGE, OI_GREEN, OI_VERMILLION = "#0072B2", "#E69F00", "#009E73", "#D55E00"
+OI_SKY, OI_PURPLE, OI_YELLOW = "#56B4E9", "#CC79A7", "#F0E442"
 REGION_COLOURS = {2: "#d7301f", 1: "#41b6c4", 0: "#fee391"}   # primordium, boundary, meristem
 REGION_NAMES = {2: "primordium", 1: "boundary", 0: "meristem"}
 

@@ -7,7 +7,7 @@ import pandas as pd
 
 from .. import analysis
 from . import render
-from .common import colours, curves, plot_band, run_where, stopped_note
+from .common import AP, AT, HEIGHT, LENGTH, RATE, STRESS, colours, curves, plot_band, run_where, stopped_note
 
 
 def _eta_panels(ax_list, runs, params, columns, ylabels, title_suffix=""):
@@ -17,7 +17,7 @@ def _eta_panels(ax_list, runs, params, columns, ylabels, title_suffix=""):
     for ax, col, yl in zip(ax_list, columns, ylabels):
         for e, c in zip(etas, cols):
             plot_band(ax, df[df["key"] == e], col, label=f"$\\eta$ = {e:g}", color=c)
-        ax.set_xlabel("tissue area $A_T$")
+        ax.set_xlabel(AT)
         ax.set_ylabel(yl)
     stopped_note(ax_list[0], runs)
     return df.rename(columns={"key": "eta"})
@@ -31,7 +31,7 @@ def feedbackGrowth(runs, params):
     for row, name in enumerate(("eta_rg4.8", "eta_rg9.4")):
         kf, ks = params["grids"]["eta_sweep"]["rates"][name.split("_")[1]]
         df = _eta_panels(axes[row], runs[name], params, ["area_primordium", "height"],
-                         ["primordial area $A_p$", "height $h$"])
+                         [AP, HEIGHT])
         axes[row, 0].set_title(f"({'ac'[row]}) $\\kappa_f$={kf:g}, $\\kappa_s$={ks:g}")
         axes[row, 1].set_title(f"({'bd'[row]})")
         out.append(df.assign(set=name))
@@ -51,12 +51,12 @@ def growthRatioChange(runs, params):
         sub = df[df["key"] == k]
         for ax, col in zip(axes, ["area_primordium", "height"]):
             plot_band(ax, sub, col, color=cmap(norm(k)))
-    for ax, yl, t in zip(axes, ["primordial area $A_p$", "height $h$"], ["(a)", "(b)"]):
-        ax.set_xlabel("tissue area $A_T$")
+    for ax, yl, t in zip(axes, [AP, HEIGHT], ["(a)", "(b)"]):
+        ax.set_xlabel(AT)
         ax.set_ylabel(yl)
         ax.set_title(t)
     sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
-    fig.colorbar(sm, ax=axes, label="$\\kappa_f$ ($\\kappa_s$ = %g)" % params["grids"]["rg_sweep"]["kappa_s"])
+    fig.colorbar(sm, ax=axes, label=f"$\\kappa_f$ ({RATE}; $\\kappa_s$ = {params['grids']['rg_sweep']['kappa_s']:g})")
     stopped_note(axes[0], runs["rg_sweep"])
     return fig, df.rename(columns={"key": "kappa_f"})
 
@@ -78,11 +78,11 @@ def feedbackROStress(runs, params):
         plot_band(axes[1], sub, "boundary_growth_radial", color=c, ls="--")
         plot_band(axes[2], sub, "area_boundary", color=c)
     axes[0].axhline(0, color="0.6", lw=0.6)
-    axes[0].set_ylabel(r"$\langle\sigma\rangle_c$ (solid: $\sigma_o$, dashed: $\sigma_r$)")
-    axes[1].set_ylabel(r"$\langle g\rangle_c$ (solid: $g_o$, dashed: $g_r$)")
-    axes[2].set_ylabel("boundary area")
+    axes[0].set_ylabel("$\\langle\\sigma\\rangle_c$ (solid: $\\sigma_o$, dashed: $\\sigma_r$)\n" + f"({STRESS})")
+    axes[1].set_ylabel("$\\langle g\\rangle_c$ (solid: $g_o$, dashed: $g_r$)\n" + f"({RATE})")
+    axes[2].set_ylabel("boundary area (cell sides$^2$)")
     for ax, t in zip(axes, "abc"):
-        ax.set_xlabel("tissue area $A_T$")
+        ax.set_xlabel(AT)
         ax.set_title(f"({t})")
     axes[0].legend(fontsize=6)
     stopped_note(axes[2], runs["eta_rg4.8"])
@@ -117,9 +117,9 @@ def anisotropyScatterPlot(runs, params):
         if len(params["seeds"]) > 1:
             ax.errorbar(m["an"], m["dh_dA"], xerr=m["an_sd"], yerr=m["dh_sd"], fmt="none", ecolor="0.5", lw=0.6)
         out.append(d.assign(set=name))
-    fig.colorbar(sc, ax=ax, label="$\\eta$")
-    ax.set_xlabel(r"boundary stress anisotropy $\langle\sigma_1-\sigma_2\rangle$")
-    ax.set_ylabel(r"height growth rate $dh/dA_T$")
+    fig.colorbar(sc, ax=ax, label="feedback $\\eta$ (dimensionless)")
+    ax.set_xlabel("boundary stress anisotropy $\\langle\\sigma_1-\\sigma_2\\rangle$\n" + f"({STRESS})")
+    ax.set_ylabel(f"height growth rate $dh/dA_T$ (1/{LENGTH})")
     ax.legend(fontsize=6)
     return fig, pd.concat(out, ignore_index=True)
 
@@ -139,7 +139,7 @@ def lockhartHomogeneousGrowth(runs, params):
     e0 = run_where(runs["eta_rg4.8"], kappa_f=kf, kappa_s=ks, eta=0.0)[0]
     e8 = run_where(runs["eta_rg4.8"], kappa_f=kf, kappa_s=ks, eta=f["feedback_eta"])[0]
     uni = runs["uniform"][0]
-    fig = plt.figure(figsize=(8, 2.6))
+    fig = plt.figure(figsize=(11, 3.6))
     rows = []
     panels = [("(a) initial", e0, None), ("(b) uniform $\\kappa$", uni, f["area_stop"]),
               ("(c) $\\eta$ = 0", e0, f["area_stop"]), (f"(d) $\\eta$ = {f['feedback_eta']:g}", e8, f["area_stop"])]
@@ -150,7 +150,7 @@ def lockhartHomogeneousGrowth(runs, params):
         render.tissue3d(ax, X, polys, render.region_colours(region))
         A = float(run.summary.set_index("step").loc[step, "area_total"])
         h = float(run.summary.set_index("step").loc[step, "height"])
-        ax.set_title(f"{title}\n$A_T$={A:.0f}, h={h:.2f}")
+        ax.set_title(f"{title}\n$A_T$={A:.0f} cell sides$^2$, h={h:.2f} cell sides", fontsize=8)
         rows.append({"panel": title, "step": step, "area_total": A, "height": h, "eta": run.eta,
                      "kappa_f": run.rates[0], "kappa_s": run.rates[1]})
     return fig, pd.DataFrame(rows)

@@ -4,9 +4,21 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.collections import PolyCollection
+from matplotlib.ticker import MaxNLocator
 from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
 
-from .common import REGION_COLOURS, REGION_NAMES
+from .common import LENGTH, REGION_COLOURS, REGION_NAMES
+
+
+def axis_labels3d(ax, pad=0.0, fontsize=7):
+    """x, y, z labels in cell sides on a 3D axes, with few ticks on the (short) z axis, so
+    that labels and tick labels neither overlap nor leave the panel."""
+    for lab in "xyz":
+        getattr(ax, f"set_{lab}label")(f"{lab} ({LENGTH})", labelpad=pad, fontsize=fontsize)
+    ax.tick_params(labelsize=6, pad=-1)
+    ax.zaxis.set_major_locator(MaxNLocator(3))
+    ax.xaxis.set_major_locator(MaxNLocator(4))
+    ax.yaxis.set_major_locator(MaxNLocator(4))
 
 
 def _limits(ax, X):
@@ -25,10 +37,7 @@ def tissue3d(ax, X, polys, facecolors, title=None, elev=28, azim=-60, edge="0.25
     ax.add_collection3d(coll)
     _limits(ax, X)
     ax.view_init(elev=elev, azim=azim)
-    ax.set_xlabel("x", labelpad=-8)
-    ax.set_ylabel("y", labelpad=-8)
-    ax.set_zlabel("z", labelpad=-8)
-    ax.tick_params(labelsize=6, pad=-3)
+    axis_labels3d(ax)
     if title:
         ax.set_title(title)
     return coll
@@ -62,8 +71,8 @@ def topdown(ax, X, polys, facecolors, title=None, edge="0.3"):
     ax.set_xlim(X[:, 0].min() - 0.5, X[:, 0].max() + 0.5)
     ax.set_ylim(X[:, 1].min() - 0.5, X[:, 1].max() + 0.5)
     ax.set_aspect("equal")
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
+    ax.set_xlabel(f"x ({LENGTH})")
+    ax.set_ylabel(f"y ({LENGTH})")
     if title:
         ax.set_title(title)
     return coll

@@ -22,7 +22,8 @@ from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
 from .. import geometry, lattice, measure
 from ..tissue import PRIMORDIUM, Topology
 from . import cartoons, render
-from .common import REGION_COLOURS, REGION_NAMES, run_where
+from .common import (AREA, LENGTH, OI_BLUE, OI_GREEN, OI_ORANGE, OI_VERMILLION, REGION_COLOURS, REGION_NAMES,
+                     STRESS, run_where)
 
 BASE_COLOUR = "#2166ac"
 
@@ -161,7 +162,7 @@ def maincartoon(runs, params):
     f = params["figures"]
     e0, e8 = _pair(runs, params)
     area = _final_area([e0, e8], params)
-    fig = plt.figure(figsize=(9.0, 6.2))
+    fig = plt.figure(figsize=(10.5, 7.2))
     gs = fig.add_gridspec(2, 6, height_ratios=[1, 1.15], hspace=0.12, wspace=0.5)
     out = []
     panels = [("(a) initial dome", e0, None), ("(b) $\\eta$ = 0: spread", e0, area),
@@ -248,7 +249,7 @@ def boundarycellslabelled(runs, params):
     """The initial dome coloured primordium / boundary (two rings) / meristem."""
     e0, _ = _pair(runs, params)
     X, polys, region = e0.mesh(0)
-    fig = plt.figure(figsize=(4.0, 3.4))
+    fig = plt.figure(figsize=(5.0, 4.4))
     ax = fig.add_subplot(111, projection="3d")
     _surface(ax, X, polys, render.region_colours(region), region, elev=35,
              azim=_azim(X, polys, region, offset=-40.0))
@@ -261,8 +262,10 @@ def boundarycellslabelled(runs, params):
 
 def growthHeightMeasurement(runs, params):
     """Zoom on the primordium at the final A_T (feedback run): primordium (green), its
-    outline (red dotted), the height segment (orange) from the mean outline vertex to the
-    top cell's centroid, radial (blue) and orthoradial (purple) arrows on boundary cells."""
+    outline (vermillion dotted), the height segment (black) from the mean outline vertex to
+    the top cell's centroid, radial (blue, solid) and orthoradial (orange, dashed) arrows on
+    boundary cells. Okabe-Ito colours plus line styles: the two arrow kinds stay apart under
+    deuteranopia, protanopia and in grey scale."""
     _, run = _pair(runs, params)
     area = _final_area([run], params)
     step = run.step_at_area(area)
@@ -287,11 +290,11 @@ def growthHeightMeasurement(runs, params):
     ang = np.arctan2(*(C[ring] - C[top])[:, :2].T[::-1])
     pick = [ring[k] for k in np.argsort(ang)[::max(1, len(ring) // 6)]][:6]
 
-    fig = plt.figure(figsize=(5.2, 4.6))
+    fig = plt.figure(figsize=(6.2, 5.6))
     ax = fig.add_subplot(111, projection="3d")
     ax.computed_zorder = False
     show = [c for c in range(len(polys)) if region[c] != 0]
-    cols = ["#41ab5d" if in_p[c] else "#e8e8e8" for c in show]
+    cols = [OI_GREEN if in_p[c] else "#e8e8e8" for c in show]
     # camera 50 degrees off the primordium's mean normal, in the plane of that normal and
     # the horizontal tangent, so the primordium surface and the height segment both show
     nrm = sc.normal[in_p].mean(axis=0)
@@ -303,33 +306,31 @@ def growthHeightMeasurement(runs, params):
     coll = Poly3DCollection([X[polys[c]] for c in show], facecolors=cols, edgecolors="0.35", linewidths=0.5)
     coll.set_alpha(0.6)
     ax.add_collection3d(coll)
-    ax.add_collection3d(Line3DCollection([X[list(w)] for w in walls], colors="#e31a1c", linewidths=1.6,
+    ax.add_collection3d(Line3DCollection([X[list(w)] for w in walls], colors=OI_VERMILLION, linewidths=1.6,
                                          linestyles=":", zorder=5))
-    ax.plot(*np.stack([base, C[top]]).T, color="#ff7f00", lw=2.2, zorder=6)
-    ax.scatter(*base, color="#ff7f00", s=14, zorder=6)
-    ax.scatter(*C[top], color="#ff7f00", s=14, marker="^", zorder=6)
-    L = 0.55 * np.sqrt(np.median(sc.area))
+    ax.plot(*np.stack([base, C[top]]).T, color="k", lw=2.4, zorder=6)
+    ax.scatter(*base, color="k", s=16, zorder=6)
+    ax.scatter(*C[top], color="k", s=18, marker="^", zorder=6)
+    L = 0.75 * np.sqrt(np.median(sc.area))
     lift = 0.03 * sc.normal
     P0 = C[pick] + lift[pick]
-    ax.quiver(*P0.T, *(r_dir[pick] * L).T, color="#2166ac", arrow_length_ratio=0.35, lw=1.3, zorder=7)
-    ax.quiver(*P0.T, *(o_dir[pick] * L).T, color="#7b3294", arrow_length_ratio=0.35, lw=1.3, zorder=7)
+    ax.quiver(*P0.T, *(r_dir[pick] * L).T, color=OI_BLUE, arrow_length_ratio=0.3, lw=1.8, zorder=7)
+    ax.quiver(*P0.T, *(o_dir[pick] * L).T, color=OI_ORANGE, arrow_length_ratio=0.3, lw=1.8, linestyles="--",
+              zorder=7)
     pts = np.concatenate([X[polys[c]] for c in show])
     _fit(ax, pts, pad=0.1)
     ax.view_init(elev=elev, azim=azim)
     ax.set_proj_type("ortho")
-    ax.set_xlabel("x", labelpad=-6)
-    ax.set_ylabel("y", labelpad=-6)
-    ax.set_zlabel("z", labelpad=-6)
-    ax.tick_params(labelsize=6, pad=-2)
-    ax.set_title(f"$\\eta$ = {run.eta:g}, $A_T$ = {_area_of(run, step):.1f}: drawn h = {h:.3f} "
-                 f"(summary h = {h_sum:.3f})")
-    ax.legend(handles=[Line2D([], [], color="#41ab5d", marker="s", ls="", label="primordium"),
+    render.axis_labels3d(ax)
+    ax.set_title(f"$\\eta$ = {run.eta:g}, $A_T$ = {_area_of(run, step):.1f} cell sides$^2$: drawn h = {h:.3f} "
+                 f"(summary h = {h_sum:.3f}) cell sides", fontsize=8)
+    ax.legend(handles=[Line2D([], [], color=OI_GREEN, marker="s", ls="", label="primordium"),
                        Line2D([], [], color="#c8c8c8", marker="s", ls="", label="boundary cells"),
-                       Line2D([], [], color="#e31a1c", ls=":", label="primordium outline"),
-                       Line2D([], [], color="#ff7f00", label="height h"),
-                       Line2D([], [], color="#2166ac", label="radial"),
-                       Line2D([], [], color="#7b3294", label="orthoradial")],
-              loc="upper left", fontsize=6)
+                       Line2D([], [], color=OI_VERMILLION, ls=":", lw=1.6, label="primordium outline"),
+                       Line2D([], [], color="k", lw=2.4, label="height h"),
+                       Line2D([], [], color=OI_BLUE, lw=1.8, label="radial"),
+                       Line2D([], [], color=OI_ORANGE, lw=1.8, ls="--", label="orthoradial")],
+              loc="upper left", fontsize=6.5)
     rows = [{"item": "height", "eta": run.eta, "step": step, "area_total": _area_of(run, step), "h_drawn": h,
              "h_summary": h_sum, "top_cell": top, "base_x": base[0], "base_y": base[1], "base_z": base[2],
              "top_x": C[top, 0], "top_y": C[top, 1], "top_z": C[top, 2], "n_outline_vertices": len(outline)}]
@@ -356,7 +357,7 @@ def meshTriangulation(runs, params):
     for _ in range(2):
         patch |= {int(j) for c in list(patch) for j in adj[c].indices}
     patch = sorted(patch)
-    fig = plt.figure(figsize=(8.0, 3.6))
+    fig = plt.figure(figsize=(10.0, 4.6))
     ax = fig.add_subplot(1, 2, 1, projection="3d")
     ax.computed_zorder = False
     ax.add_collection3d(Poly3DCollection([X[polys[c]] for c in patch], facecolors="#f7f7f7", edgecolors="k",
@@ -368,9 +369,7 @@ def meshTriangulation(runs, params):
     _fit(ax, pts, pad=0.05)
     ax.view_init(elev=55, azim=-60)
     ax.set_proj_type("ortho")
-    for lab in ("x", "y", "z"):
-        getattr(ax, f"set_{lab}label")(lab, labelpad=-6)
-    ax.tick_params(labelsize=6, pad=-2)
+    render.axis_labels3d(ax)
     ax.set_title(f"(a) {len(patch)} cells: centroids (red) and fan triangles")
     # (b)
     cells = e0.cells_at(0)
@@ -383,7 +382,7 @@ def meshTriangulation(runs, params):
     _same_limits([ax2], [X])
     _base_ring(ax2, X, fixed)
     cb = fig.colorbar(sm, ax=ax2, shrink=0.6, pad=0.08)
-    cb.set_label("mean curvature H (cell mean)")
+    cb.set_label(f"mean curvature H, cell mean (1/{LENGTH})")
     ax2.set_title(f"(b) initial dome, $A_T$={_area_of(e0, 0):.1f}; grey: cells on the fixed base")
     df = pd.DataFrame({"panel": "(b)", "cell": cells["cell"].to_numpy(), "region": region,
                        "mean_curvature": H, "touches_fixed_base": touch, "plotted_value": Hs})
@@ -426,7 +425,7 @@ def _1_ring_neighbours(runs, params):
           for o in opp]
     cells_i = sorted({int(t[0]) - nv for t in mine})
     around = cells_i
-    fig = plt.figure(figsize=(5.0, 4.8))
+    fig = plt.figure(figsize=(6.0, 5.8))
     ax = fig.add_subplot(111, projection="3d")
     ax.computed_zorder = False
     clip = {}
@@ -464,9 +463,7 @@ def _1_ring_neighbours(runs, params):
     _fit(ax, np.concatenate([X[polys[c]] for c in around]), pad=0.1)
     ax.view_init(elev=70, azim=-60)
     ax.set_proj_type("ortho")
-    for lab in ("x", "y", "z"):
-        getattr(ax, f"set_{lab}label")(lab, labelpad=-6)
-    ax.tick_params(labelsize=6, pad=-2)
+    render.axis_labels3d(ax)
     cot = sum(1 / np.tan(np.radians(a)) for a in th)
     ax.set_title(f"1-ring of vertex {i} on the initial dome ({len(ring)} neighbours: "
                  f"{sum(k < nv for k in ring)} vertices, {sum(k >= nv for k in ring)} centroids)\n"
@@ -495,7 +492,7 @@ def cellDivision(runs, params):
     e0 = [r for r in rs if abs(r.eta) < 1e-12][0]
     e8 = [r for r in rs if abs(r.eta - f["feedback_eta"]) < 1e-12][0]
     area = _final_area([e0, e8], params)
-    fig = plt.figure(figsize=(7.0, 3.4))
+    fig = plt.figure(figsize=(9.0, 4.4))
     out = []
     X0, polys0, region0 = e0.mesh(0)
     azim = _azim(X0, polys0, region0)
@@ -547,7 +544,7 @@ def stressAnisotropyOverlaid(runs, params):
         fx = _fixed(r, s)
         on_base.append(np.array([fx[p].any() for p in r.mesh(s)[1]]))
     vmax = float(np.nanmax(np.concatenate([v[~b] for v, b in zip(vals, on_base)])))
-    fig = plt.figure(figsize=(8.0, 3.3))
+    fig = plt.figure(figsize=(10.0, 4.3))
     X0, polys0, region0 = e0.mesh(0)
     azim = _azim(X0, polys0, region0, offset=-45)
     out, axes, Xs = [], [], []
@@ -580,7 +577,7 @@ def stressAnisotropyOverlaid(runs, params):
     _same_limits(axes, Xs)
     top_value = max(map(np.nanmax, vals))
     cb = fig.colorbar(sm, ax=axes, shrink=0.65, pad=0.04, extend="max" if top_value > vmax else "neither")
-    cb.set_label(r"stress anisotropy $\sigma_1-\sigma_2$")
+    cb.set_label(f"stress anisotropy $\\sigma_1-\\sigma_2$ ({STRESS})")
     fig.text(0.02, 0.04, "segments: principal (major) stress direction; green dashed: primordium outline; "
              "colour saturates at the largest value off "
              f"the fixed base (cells on the base reach {top_value:.3f})", fontsize=6.5, color="0.3")
@@ -599,7 +596,7 @@ def cellDistorted3d(runs, params):
     t0 = _topology(X0, polys0)
     e0w = t0.edge_list
     short = 0.4 * float(np.median(np.linalg.norm(X0[e0w[:, 0]] - X0[e0w[:, 1]], axis=1)))
-    fig = plt.figure(figsize=(9.5, 3.4))
+    fig = plt.figure(figsize=(12.0, 4.4))
     out, axes, Xs = [], [], []
     for k, a in enumerate(areas):
         step = e0.step_at_area(a)

@@ -15,9 +15,8 @@ import pandas as pd
 
 from .. import analysis
 from . import render
-from .common import REGION_COLOURS, REGION_NAMES, colours, curves, grid, plot_band, run_where, stopped_note
-
-AT = "tissue area $A_T$"
+from .common import (AREA, AT, HEIGHT, LENGTH, RATE, REGION_COLOURS, REGION_NAMES, STRESS, TIME, colours, curves,
+                     grid, plot_band, run_where, stopped_note)
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -123,8 +122,10 @@ def _time_band(runs, column):
 # ----------------------------------------------------------------------------- S: exponential fits
 
 def varyfkexponentialfit(runs, params):
-    """Mean cell area against time, (a) primordium, (b) meristem, colour = kappa_f, with
-    the fitted exponential A0 exp(kappa* t) of every run dashed."""
+    """Mean cell area against time, (a) primordium, (b) meristem, colour = kappa_f (one
+    colour bar, however many kappa_f), with the fitted exponential A0 exp(kappa* t) of every
+    run dashed. The fitted kappa* are in the data (and Table S2), not in a legend: a legend of
+    one entry per kappa_f covered the curves at the paper's 20 values."""
     rs = runs["rg_sweep"]
     ks = params["grids"]["rg_sweep"]["kappa_s"]
     kfs = sorted({r.rates[0] for r in rs})
@@ -132,8 +133,10 @@ def varyfkexponentialfit(runs, params):
     norm = plt.Normalize(min(kfs), max(kfs) if max(kfs) > min(kfs) else min(kfs) + 1)
     fig, axes = plt.subplots(1, 2, figsize=(7.4, 2.9))
     rows = []
-    panels = [("mean_area_primordium", "primordium", r"$\langle A_P\rangle_c$", "(a) primordium cells"),
-              ("mean_area_meristem", "meristem", r"$\langle A_M\rangle_c$", "(b) meristem cells")]
+    panels = [("mean_area_primordium", "primordium", "mean cell area $\\langle A_P\\rangle_c$ (" + AREA + ")",
+               "(a) primordium cells"),
+              ("mean_area_meristem", "meristem", "mean cell area $\\langle A_M\\rangle_c$ (" + AREA + ")",
+               "(b) meristem cells")]
     for ax, (col, reg, yl, title) in zip(axes, panels):
         for kf in kfs:
             group = [r for r in rs if abs(r.rates[0] - kf) < 1e-12]
@@ -149,18 +152,22 @@ def varyfkexponentialfit(runs, params):
                 fitted.append(k)
                 rows.append(pd.DataFrame({"region": reg, "kappa_f": kf, "kappa_s": r.rates[1], "seed": _seed(r),
                                           "time": t, "mean_area": A, "fit": fit, "A0": A0, "kappa_star": k}))
-            ax.plot(band["time"], band[col], color=c, lw=1.8,
-                    label=f"$\\kappa_f$={kf:g}: $\\kappa^*$={np.mean(fitted):.2e}")
+            ax.plot(band["time"], band[col], color=c, lw=1.8)
             if len(group) > 1:
                 ax.fill_between(band["time"], band[col] - band[f"{col}_sd"], band[col] + band[f"{col}_sd"],
                                 color=c, alpha=0.2, lw=0)
-        ax.plot([], [], color="k", ls="--", lw=0.8, label="fit $A_0 e^{\\kappa^* t}$")
-        ax.set_xlabel("time $t$")
+        ax.set_xlabel(f"{TIME} $t$")
         ax.set_ylabel(yl)
         ax.set_title(title)
-        ax.legend(loc="upper left", fontsize=6)
+    from matplotlib.lines import Line2D
+
+    fig.subplots_adjust(bottom=0.27, wspace=0.3)
+    fig.legend(handles=[Line2D([], [], color=cmap(0.6), lw=1.8, label="simulation (seed mean; colour = $\\kappa_f$)"),
+                        Line2D([], [], color="k", ls="--", lw=0.8, label="fitted $A_0 e^{\\kappa^* t}$, one per run "
+                                                                       "($\\kappa^*$: data file, Table S2)")],
+               loc="lower center", ncol=2, fontsize=7, bbox_to_anchor=(0.45, 0.0))
     sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
-    fig.colorbar(sm, ax=axes, label=f"$\\kappa_f$ ($\\kappa_s$ = {ks:g})")
+    fig.colorbar(sm, ax=axes, label=f"$\\kappa_f$ ({RATE}; $\\kappa_s$ = {ks:g})")
     stopped_note(axes[0], rs)
     return fig, pd.concat(rows, ignore_index=True)
 
@@ -190,7 +197,7 @@ def growthRationChangeComparision(runs, params):
         ax.set_title(f"({t}) the paper's $r_g$ = {name.split('_rg')[1]} pair (set {name})", fontsize=8)
         ax.legend(fontsize=5.5, loc="upper left")
         _short_note(ax, rs, params, name=lambda r: _rates_label(*r.rates), y=0.75)
-    axes[0].set_ylabel("height $h$")
+    axes[0].set_ylabel(HEIGHT)
     fig.tight_layout()
     return fig, pd.concat(out, ignore_index=True)
 
@@ -214,7 +221,7 @@ def varyBending(runs, params):
                 plot_band(ax, sub, "height", color=cols[mb], ls="--" if e == fe else ("-" if e == 0 else ":"),
                           label=f"$\\mu_b$={mb:g}, $\\eta$={e:g}")
     ax.set_xlabel(AT)
-    ax.set_ylabel("height $h$")
+    ax.set_ylabel(HEIGHT)
     ax.legend(fontsize=6, loc="lower right")
     _short_note(ax, rs, params, name=lambda r: f"$\\mu_b$={r.scene['mechanics']['mu_b']:g}, $\\eta$={r.eta:g}")
     kf, ks = rs[0].rates
@@ -256,8 +263,8 @@ def cellroundness(runs, params):
         sns.pointplot(data=sub, x="eta", y="roundness", hue="region", hue_order=order, palette=palette,
                       errorbar="sd", markers="o", linestyles="-", dodge=0.15, ax=ax, linewidth=1.2,
                       markersize=5, markeredgecolor="0.2", markeredgewidth=0.5)
-        ax.set_xlabel("$\\eta$")
-        ax.set_ylabel(r"roundness $R = 2\sqrt{\pi A}/C$ (region mean)")
+        ax.set_xlabel("feedback $\\eta$ (dimensionless)")
+        ax.set_ylabel("roundness $R = 2\\sqrt{\\pi A}/C$, region mean\n(dimensionless; 1 = disc)")
         ax.set_title(t)
         if ax.get_legend():
             ax.get_legend().remove()
@@ -294,10 +301,10 @@ def varyPoissonRatio(runs, params):
         plot_band(c, sub, "area_boundary", color=col)
         plot_band(d, sub, "height", color=col, label=f"$\\eta$={e:g}")
     a.axhline(0, color="0.6", lw=0.6)
-    a.set_ylabel(r"$\langle\sigma\rangle_c$ (solid: $\sigma_o$, dashed: $\sigma_r$)")
-    b.set_ylabel(r"$\langle g\rangle_c$ (solid: $g_o$, dashed: $g_r$)")
-    c.set_ylabel("boundary area")
-    d.set_ylabel("height $h$")
+    a.set_ylabel("$\\langle\\sigma\\rangle_c$ (solid: $\\sigma_o$, dashed: $\\sigma_r$)\n" + f"({STRESS})")
+    b.set_ylabel("$\\langle g\\rangle_c$ (solid: $g_o$, dashed: $g_r$)\n" + f"({RATE})")
+    c.set_ylabel(f"boundary area ({AREA})")
+    d.set_ylabel(HEIGHT)
     for ax, t in zip(axes.ravel(), "abcd"):
         ax.set_xlabel(AT)
         ax.set_title(f"({t})")
@@ -345,9 +352,9 @@ def primiordia_nonprimiordia_ChangeComparision(runs, params):
                    loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=2, fontsize=6)
     df = curves(rs, params, ["height", "height_control"], key=lambda q: q.eta)
     plot_band(axes[1], df, "height", color="#31a354", label="primordium $h$")
-    plot_band(axes[1], df, "height_control", color="#dd3497", label="non-primordial patch $h$")
+    plot_band(axes[1], df, "height_control", color="#dd3497", ls="--", label="non-primordial patch $h$")
     axes[1].set_xlabel(AT)
-    axes[1].set_ylabel("height $h$")
+    axes[1].set_ylabel(HEIGHT)
     axes[1].set_title(f"(b) {_rates_label(kf, ks)}, $\\eta$ = 0")
     axes[1].legend(fontsize=6.5)
     _short_note(axes[1], rs, params, y=0.8)
@@ -388,7 +395,7 @@ def gaussiancurvature(runs, params):
         shown.append((r, step, X, polys, region, rim, K))
     allK = np.concatenate([np.where(s[5], np.nan, s[6]) for s in shown])
     m = float(np.nanmax(np.abs(allK)))
-    fig = plt.figure(figsize=(9.6, 3.4))
+    fig = plt.figure(figsize=(11.5, 4.4))
     gs = fig.add_gridspec(1, 3, width_ratios=[1.35, 1.35, 1])
     rows = []
     sm = None
@@ -402,8 +409,8 @@ def gaussiancurvature(runs, params):
                                   "cell": np.arange(len(polys)), "region": region, "rim": rim,
                                   "gaussian_curvature": K}))
     cb = fig.colorbar(sm, ax=fig.axes[:2], shrink=0.6, pad=0.02, location="bottom")
-    cb.set_label("Gaussian curvature $K$ (grey faces: cells on the fixed rim; edges: primordium green, "
-                 "boundary black)", fontsize=7)
+    cb.set_label(f"Gaussian curvature $K$ (1/{LENGTH}$^2$; grey faces: cells on the fixed rim; edges: primordium "
+                 "green, boundary black)", fontsize=7)
     ax = fig.add_subplot(gs[0, 2])
     g = grid(params)
     etas = sorted({r.eta for r in rs})
@@ -423,7 +430,7 @@ def gaussiancurvature(runs, params):
         out.append(band.assign(panel="c", eta=e))
     ax.axhline(0, color="0.6", lw=0.6)
     ax.set_xlabel(AT)
-    ax.set_ylabel(r"$\langle K\rangle_c$, boundary cells off the rim")
+    ax.set_ylabel("$\\langle K\\rangle_c$, boundary cells off the rim\n" + f"(1/{LENGTH}$^2$)")
     ax.set_title("(c)")
     ax.legend(fontsize=6.5)
     _short_note(ax, rs, params, y=0.12)
@@ -462,7 +469,7 @@ def _stiffness_figure(runs, params, eta):
     rim = rims[id(r)]
     E = _stiffness_means(r).reindex(range(len(polys)))
     A, _ = _at(r, step)
-    fig = plt.figure(figsize=(7.6, 3.6))
+    fig = plt.figure(figsize=(9.0, 4.4))
     rows = []
     for i, (col, sym, name) in enumerate((("stiffness_orthoradial", "o", "orthoradial"),
                                           ("stiffness_radial", "r", "radial"))):
@@ -478,7 +485,7 @@ def _stiffness_figure(runs, params, eta):
             ax.text2D(0.5, 0.92, f"$\\tilde E_{sym}$ = 0 in every cell", transform=ax.transAxes, ha="center",
                       fontsize=7, color="0.3")
         cb = fig.colorbar(sm, ax=ax, shrink=0.55, pad=0.06, location="bottom", extend="both")
-        cb.set_label(f"$\\langle\\tilde E_{sym}\\rangle$, mean over all steps")
+        cb.set_label(f"$\\langle\\tilde E_{sym}\\rangle$, mean over all steps (dimensionless)")
         rows.append(pd.DataFrame({"panel": "ab"[i], "direction": name, "eta": r.eta,
                                   "kappa_f": kf, "kappa_s": ks, "mesh_step": step, "area_total": A,
                                   "steps_averaged": int(r.cells["step"].nunique()), "colour_limit": m,
@@ -525,7 +532,7 @@ def work_precision_figure(d: pd.DataFrame):
                     ax.annotate(txt, (r["seconds"], r[f"{q}_error"]), fontsize=5, xytext=(2, 2),
                                 textcoords="offset points")
         ax.set_xlabel("relaxation wall time (s)")
-        ax.set_ylabel(f"relative error of {lab} at the area target")
+        ax.set_ylabel(f"relative error of {lab} at the area target\n(dimensionless)")
         ax.axhline(0.01, color="0.6", lw=0.6, ls=":")
     axes[0].legend(fontsize=6)
     fig.tight_layout()
@@ -562,8 +569,8 @@ def paper_size_figure(d: pd.DataFrame):
         dts = sorted(s["dt"].unique())
         ax.set_xticks(dts, [f"{v:g}" for v in dts])
         ax.xaxis.set_minor_locator(NullLocator())
-        ax.set_xlabel("time step dt")
-        ax.set_ylabel(f"$h$ at $A_T$ = {a:g}")
+        ax.set_xlabel(f"time step dt ({TIME})")
+        ax.set_ylabel(f"$h$ at $A_T$ = {a:g} ({LENGTH})")
         ax.set_title(f"L = 10, $A_T$ = {a:g}", fontsize=8)
     axes[0][0].legend(fontsize=6)
     fig.tight_layout()
