@@ -619,7 +619,7 @@ def cellDistorted3d(runs, params):
         if len(sw):
             ax.add_collection3d(Line3DCollection([X[w] for w in sw], colors="#e7298a", linewidths=2.5, zorder=6))
         ax.set_title(f"({'abc'[k]}) $\\eta$ = 0, $A_T$ = {_area_of(e0, step):.1f} (target {a:g})\n"
-                     f"walls < {short:.2f} (magenta): {len(sw)}; shortest {wl.min():.2f}", fontsize=7.5)
+                     f"walls < {short:.2f} cell sides (magenta): {len(sw)}; shortest {wl.min():.2f}", fontsize=7.5)
         axes.append(ax)
         Xs.append(X)
         out.append(pd.DataFrame({"panel": f"({'abc'[k]})", "target_area": a, "step": step,
@@ -629,6 +629,7 @@ def cellDistorted3d(runs, params):
                                  "min_wall": c["min_wall"].to_numpy(), "ellipse_drawn": front,
                                  "ellipse_scale": scale, "short_wall_threshold": short}))
     _same_limits(axes, Xs)
+    fig.subplots_adjust(left=0.04, right=0.97, wspace=0.28)
     fig.text(0.5, 0.06, "blue: shape-matrix ellipses (cells facing the viewer), semi-axes "
              f"s$\\sqrt{{\\lambda}}$, s = 1/$\\sqrt{{A_0}}$ = "
              f"{scale:.3f} ($A_0$ = median initial cell area); cells tinted by region", ha="center", fontsize=7)

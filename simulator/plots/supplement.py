@@ -148,7 +148,7 @@ def varyfkexponentialfit(runs, params):
                 A = r.summary[col].to_numpy()
                 A0, k = analysis.fit_exponential(t, A)
                 fit = A0 * np.exp(k * t)
-                ax.plot(t, fit, color="k", ls="--", lw=0.8, zorder=3)
+                ax.plot(t, fit, color="k", ls="--", lw=0.6, alpha=0.8, zorder=3)
                 fitted.append(k)
                 rows.append(pd.DataFrame({"region": reg, "kappa_f": kf, "kappa_s": r.rates[1], "seed": _seed(r),
                                           "time": t, "mean_area": A, "fit": fit, "A0": A0, "kappa_star": k}))
@@ -163,7 +163,7 @@ def varyfkexponentialfit(runs, params):
 
     fig.subplots_adjust(bottom=0.27, wspace=0.3)
     fig.legend(handles=[Line2D([], [], color=cmap(0.6), lw=1.8, label="simulation (seed mean; colour = $\\kappa_f$)"),
-                        Line2D([], [], color="k", ls="--", lw=0.8, label="fitted $A_0 e^{\\kappa^* t}$, one per run "
+                        Line2D([], [], color="k", ls="--", lw=0.6, label="fitted $A_0 e^{\\kappa^* t}$, one per run "
                                                                        "($\\kappa^*$: data file, Table S2)")],
                loc="lower center", ncol=2, fontsize=7, bbox_to_anchor=(0.45, 0.0))
     sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
