@@ -18,10 +18,11 @@ regular hexagons of the initial lattice), areas in cell sides^2, the shape matri
 moments of area) in cell sides^4, time in **growth time** (the unit of the input rates
 kappa; ``growth.dt`` is a step of it), energies in **energy units** (those of mu, an energy
 per cell sides^2), forces in energy units/cell sides, and stresses in energy units/cell
-sides^2 (the paper's stress, ``growth.stress = "paper"``, the default; the authors' stress
-``mu A strain`` carries one more factor of the cell area, cell sides^2). Wall times are
-in seconds. The ``measure`` table keeps the length unit of the mesh it read
-(``mesh length``). Columns that hold text, flags or counts say so.
+sides^2, the unit of mu (the figures' "stress units, mu = 1"; this is the paper's stress,
+``growth.stress = "paper"``, the default; the authors' stress ``mu A strain`` carries one
+more factor of the cell area, cell sides^2). Wall times are in seconds. The ``measure``
+table keeps the length unit of the mesh it read (``mesh length``). Columns that hold text,
+flags or counts say so.
 
 Use :func:`describe` (or :func:`unit`) to look a column up, :func:`undocumented` to find
 the columns of a table that the dictionary lacks, and :func:`render_markdown` for
@@ -670,8 +671,9 @@ def render_markdown() -> str:
         "hexagons of the initial lattice), areas in cell sides^2, shape matrices (second moments of area) in "
         "cell sides^4; time is **growth time** (the unit of the input rates kappa); energies are in **energy "
         "units** (those of mu, an energy per cell sides^2), forces in energy units/cell sides and stresses in "
-        "energy units/cell sides^2 (the paper's stress, `growth.stress: paper`, the default; the authors' "
-        "stress `mu A strain` carries one more factor of the cell area). Wall times are in seconds. "
+        "energy units/cell sides^2, the unit of mu (the figures' \"stress units, mu = 1\"; the paper's stress, "
+        "`growth.stress: paper`, the default; the authors' stress `mu A strain` carries one more factor of the "
+        "cell area). Wall times are in seconds. "
         "`measure` keeps the length unit of the mesh it reads (*mesh length*).",
         "",
         "Tables: `tissue`, `cells`, `vertices`, `faces` (the run folder's Parquet tables), `summary` "

@@ -75,9 +75,9 @@ def columns_check() -> tuple[str, bool, str]:
     names = sorted({c for v in gaps.values() for c in v})
     for f, cols in gaps.items():
         print(f"undocumented columns in {f}: {', '.join(cols)}")
+    detail = f"{len(names)} undocumented: {', '.join(names)}" if names else "none undocumented"
     return ("every column of every CSV/Parquet under results/ci is in the data dictionary (simulator/columns.py)",
-            bool(files) and not gaps,
-            f"{len(files)} files; " + (f"{len(names)} undocumented: {', '.join(names)}" if names else "none undocumented"))
+            bool(files) and not gaps, f"{len(files)} files; {detail}")
 
 
 def main() -> int:
