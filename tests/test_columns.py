@@ -149,3 +149,16 @@ def test_tables_read_from_runs_are_documented(tiny_run, tmp_path):
     }
     missing = {k: columns.undocumented(v, k) for k, v in found.items()}
     assert missing == {k: [] for k in found}, missing
+
+
+def test_measure_output_keeps_the_mesh_length_unit_in_its_field_metadata(tmp_path):
+    from simulator.__main__ import main
+
+    obj = tmp_path / "two.obj"
+    obj.write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nv 2 1 0\nf 1 2 3 4\nf 2 5 6 3\n")
+    assert main(["measure", str(obj), "--out", str(tmp_path / "m.parquet")]) == 0
+    s = pq.read_schema(tmp_path / "m.parquet")
+    units = {f.name: f.metadata[b"unit"].decode() for f in s}
+    assert units["area"] == "mesh length^2" and units["centroid_x"] == "mesh length"
+    assert units["roundness"] == "dimensionless" and units["label"] == "identifier"
+    assert s.metadata[b"commit"]
