@@ -154,7 +154,7 @@ def draw_single_cell_growth(ax, res, cax=None, cmap="viridis", title=None, inset
               handlelength=1.5)
     sm = plt.cm.ScalarMappable(norm=norm, cmap=cm)
     cb = plt.colorbar(sm, ax=ax if cax is None else None, cax=cax, fraction=0.05, pad=0.02)
-    cb.set_label(r"$\eta$: next-step $M^0$")
+    cb.set_label(r"$\eta$ (dimensionless) of the next-step $M^0$")
     cb.set_ticks(etas)
     ax.text(0.99, 0.01, f"$\\kappa$={res['kappa']:g}, dt={res['dt']:g}\ndriver={LAW['driver']}, "
             f"stress={LAW['stress']}\nellipse semi-axes "

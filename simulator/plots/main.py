@@ -153,4 +153,6 @@ def lockhartHomogeneousGrowth(runs, params):
         ax.set_title(f"{title}\n$A_T$={A:.0f} cell sides$^2$, h={h:.2f} cell sides", fontsize=8)
         rows.append({"panel": title, "step": step, "area_total": A, "height": h, "eta": run.eta,
                      "kappa_f": run.rates[0], "kappa_s": run.rates[1]})
+    # room between the panels: a 3D axes' z label sits right of its box, under the next panel
+    fig.subplots_adjust(left=0.01, right=0.95, wspace=0.32)
     return fig, pd.DataFrame(rows)

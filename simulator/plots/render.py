@@ -13,8 +13,9 @@ from .common import LENGTH, REGION_COLOURS, REGION_NAMES
 def axis_labels3d(ax, pad=0.0, fontsize=7):
     """x, y, z labels in cell sides on a 3D axes, with few ticks on the (short) z axis, so
     that labels and tick labels neither overlap nor leave the panel."""
-    for lab in "xyz":
-        getattr(ax, f"set_{lab}label")(f"{lab} ({LENGTH})", labelpad=pad, fontsize=fontsize)
+    for lab in "xyz":   # the z label closer to its (short) axis: it belongs to this panel, not the next
+        getattr(ax, f"set_{lab}label")(f"{lab} ({LENGTH})", labelpad=pad - 4 if lab == "z" else pad,
+                                       fontsize=fontsize)
     ax.tick_params(labelsize=6, pad=-1)
     ax.zaxis.set_major_locator(MaxNLocator(3))
     ax.xaxis.set_major_locator(MaxNLocator(4))
