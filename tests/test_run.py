@@ -112,19 +112,18 @@ def test_heun_rejects_large_steps_and_lands_on_the_area_target(tmp_path):
     assert ratio[-2] < 1.3 <= ratio[-1] < 1.3 + 0.1 * (ratio[-2] - ratio[-3]) + 1e-3
 
 
-def test_heun_step_rejected_to_its_floor_stops_naming_the_step_and_the_cell(tmp_path):
+def test_heun_step_rejected_to_its_floor_is_taken_and_flagged(tmp_path):
+    """An error estimate that stays above max_error at the floor dt (growth.dt / 64) no
+    longer stops the run (the stepping is not the physics): the floor step is taken and
+    flagged in over_tolerance; tests/test_integrator_fallback.py checks a whole run."""
     data = {**SMALL, "growth": {"kappa_f": 50.0, "eta": 0.0, "max_error": 1e-6}}
-    with pytest.raises(SimulationError, match=r"step 1: the Heun step was rejected down to dt = 0\.125 "
-                                              r"\(growth.dt / 64\): its error estimate \S+ at cell \d+ "
-                                              r"\(growth.max_error = 1e-06\)"):
-        simulate(validate(data), tmp_path / "r")
-    # with keep_partial the relaxed step 0 is published and the run is marked stopped
     out = simulate(validate(data), tmp_path / "p", keep_partial=True)
     st = json.loads((out / "run.json").read_text())
-    assert st["status"] == "stopped" and st["message"].startswith("step 1: the Heun step was rejected")
+    assert "Heun step was rejected" not in st["message"]
     t = pd.read_parquet(out / "tissue.parquet")
-    assert t["step"].tolist() == [0] and 1e-6 < t["growth_error"].iloc[0] < np.inf   # the last rejected estimate
-    assert (out / "vertices.parquet").exists()
+    assert len(t) >= 2 and t["over_tolerance"].iloc[0] == 1
+    assert t["dt"].iloc[0] == pytest.approx(SMALL.get("growth", {}).get("dt", 8.0) / 64)
+    assert 1e-6 < t["growth_error"].iloc[0] < np.inf
 
 
 def _cli(*args):
