@@ -2,9 +2,12 @@
 #
 #     snakemake --profile profiles/slurm all
 #
-# Each job is one sbatch job asking for the rule's threads (--cpus-per-task), mem_mb (--mem)
-# and runtime in minutes (-t). simulate, verify_run, summarise and every fig_* rule set their
-# own; the rest (tables, claims, verify_* summaries) get default-resources below.
+# Each simulation job (simulate, verify_run, verify_quasistatic) is one sbatch job asking for
+# the rule's threads (--cpus-per-task), mem_mb (--mem) and runtime in minutes (-t); the
+# sub-minute rules (summarise, every fig_*, claims, tables, the verify and variant summaries)
+# are local rules and run on the submitting node, so the queue sees no storm of tiny jobs.
+# On a file system without flock (Lustre without the flock mount option, or with localflock)
+# export PLANTDEV_LOCK=file so that run folders are locked with an atomic lock file.
 # profiles/default is applied on top of this file key by key (see there): keep the keys both
 # set equal, or run with `--workflow-profile none`.
 executor: slurm
