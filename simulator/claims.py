@@ -106,8 +106,10 @@ def _part(name, value, op, threshold):
 def _claim(n, statement, quantity, paper, parts, measured, note=""):
     """A claim row: it holds when every part holds; its value is the part closest to failing."""
     ok = all(p["ok"] for p in parts)
-    finite = [p for p in parts if np.isfinite(p["margin"])]
-    bind = min(finite, key=lambda p: p["margin"] / max(abs(p["threshold"]), 1.0)) if finite else parts[0]
+    # the binding part: a failing one if any (an undefined number fails first), else the closest
+    pool = [p for p in parts if not p["ok"]] or parts
+    undefined = [p for p in pool if not np.isfinite(p["margin"])]
+    bind = undefined[0] if undefined else min(pool, key=lambda p: p["margin"] / max(abs(p["threshold"]), 1.0))
     return {"claim": n, "statement": statement, "quantity": quantity, "paper": paper,
             "test": " and ".join(f"{p['name']} {p['op']} {p['threshold']:g}" for p in parts),
             "measured": measured, "binding": bind["name"], "op": bind["op"], "value": bind["value"],

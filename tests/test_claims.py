@@ -199,3 +199,12 @@ def test_matrix_and_heat_map(tmp_path):
     assert f"**{tot['a']} / 17**" in md and f"**{tot['b']} / 17**" in md and "1 of 2" in md
     render_matrix(m, str(tmp_path / "m.png"), "a")
     assert (tmp_path / "m.png").stat().st_size > 1000
+
+
+def test_binding_part_is_a_failing_one_even_when_undefined():
+    parts = [C._part("a", 1.0, ">", 0.8), C._part("b", float("nan"), "<", 0.0), C._part("c", 0.9, ">", 0.8)]
+    row = C._claim(7, "s", "q", "p", parts, "m")
+    assert not row["pass"] and row["binding"] == "b"
+    parts = [C._part("a", 1.0, ">", 0.8), C._part("c", 0.85, ">", 0.8)]
+    row = C._claim(7, "s", "q", "p", parts, "m")
+    assert row["pass"] and row["binding"] == "c" and row["margin"] == pytest.approx(0.05)
