@@ -76,10 +76,11 @@ def _sets(g, variant=None):
 
 SEEDS = [config["seed"] + r for r in range(config["replicates"])]
 SETS = _sets(config["grids"])
-VSEEDS = [config["seed"] + r for r in range(config["variants"]["replicates"])]
+_vrep = config["variants"].get("replicates_of", {})
+VSEEDS = {v: [config["seed"] + r for r in range(_vrep.get(v, config["variants"]["replicates"]))] for v in VARIANTS}
 VSETS = {v: _sets(config["variants"]["grids"], v) for v in VARIANTS}
 _rows = [dict(p, seed=s) for pts in SETS.values() for p in pts for s in SEEDS]
-_rows += [dict(p, seed=s) for sets in VSETS.values() for pts in sets.values() for p in pts for s in VSEEDS]
+_rows += [dict(p, seed=s) for v, sets in VSETS.items() for pts in sets.values() for p in pts for s in VSEEDS[v]]
 RUNSPACE = Paramspace(pd.DataFrame(_rows, columns=PARAMS).drop_duplicates().reset_index(drop=True),
                       filename_params="*")
 RUN_PATTERN = f"{RUNS_DIR}/{RUNSPACE.wildcard_pattern}"
@@ -104,7 +105,7 @@ def set_files(name, filename):
 
 def variant_files(variant, name, filename):
     """Files of every point of a grid of the variant study, under one variant."""
-    return [f"{run_dir(p, s)}/{filename}" for p in VSETS[variant][name] for s in VSEEDS]
+    return [f"{run_dir(p, s)}/{filename}" for p in VSETS[variant][name] for s in VSEEDS[variant]]
 
 
 def scene_of(inst):

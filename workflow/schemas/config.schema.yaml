@@ -89,6 +89,7 @@ properties:
         propertyNames: {pattern: "^[A-Za-z0-9.-]+$"}
         additionalProperties: {type: object}
       replicates: {type: integer, minimum: 1, maximum: 100}
+      replicates_of: {type: object, additionalProperties: {type: integer, minimum: 1, maximum: 100}}
       stop: {type: object}
       grids: {type: object, description: "the keys of `grids`; eta_sweep.rates needs only rg4.8"}
   claims:
