@@ -69,9 +69,21 @@ def test_figure_is_registered_and_plots_its_data(run):
         assert "dimensionless" in ax.get_xlabel()
 
 
-def test_missing_mesh_is_named(run, tmp_path):
-    params = {"figures": {"area_start": 1.0, "area_stop": 2.0, "feedback_eta": ETA},
+@pytest.mark.filterwarnings("ignore:fig_realTissue")
+def test_missing_meshes_draw_the_dome_alone_and_say_so(run, tmp_path, monkeypatch):
+    """A clone without the shared data folder still builds the figure (CI clones do)."""
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.delenv("PLANTDEV_REAL_TISSUE", raising=False)
+    area0 = float(run.summary["area_total"].iloc[0])
+    params = {"figures": {"area_start": area0, "area_stop": 1.08 * area0, "feedback_eta": ETA},
               "grids": {"eta_sweep": {"rates": {"rg4.8": [KF, KS]}}},
-              "real_tissue": {"meshes": [str(tmp_path / "nothing.ply")]}}
-    with pytest.raises(Exception, match="nothing.ply"):
-        realTissue({"eta_rg4.8": [run]}, params)
+              "real_tissue": {"meshes": ["no/such/mesh.ply"]}}
+    with pytest.warns(UserWarning, match="real meshes not found"):
+        fig, data = realTissue({"eta_rg4.8": [run]}, params)
+    assert set(data["source"]) == {"simulated"}
+    assert any("mesh.ply" in t.get_text() for ax in fig.axes for t in ax.texts)
+    # with the folder named by the environment variable, the same entry is found
+    monkeypatch.setenv("PLANTDEV_REAL_TISSUE", str(DATA))
+    params["real_tissue"]["meshes"] = ["elsewhere/" + MESHES[0].name]
+    fig, data = realTissue({"eta_rg4.8": [run]}, params)
+    assert "real" in set(data["source"])

@@ -32,6 +32,22 @@ def _anisotropy(major, minor) -> np.ndarray:
         return (major - minor) / (major + minor)
 
 
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def resolve_mesh(path) -> Path | None:
+    """The real mesh file of a config entry: the path as given (relative to the working
+    folder), else relative to the repository, else the same file name in the folder named by
+    the environment variable ``PLANTDEV_REAL_TISSUE``; None if none exists."""
+    import os
+
+    p = Path(path)
+    candidates = [p, ROOT / p]
+    if os.environ.get("PLANTDEV_REAL_TISSUE"):
+        candidates.append(Path(os.environ["PLANTDEV_REAL_TISSUE"]) / p.name)
+    return next((c for c in candidates if c.is_file()), None)
+
+
 def real_cells(path) -> pd.DataFrame:
     """One row per cell of a real mesh that does not touch the mesh's open border."""
     mesh = read_mesh(path)
@@ -75,8 +91,12 @@ def realTissue(runs, params):
     rs = run_where(runs["eta_rg4.8"], kappa_f=kf, kappa_s=ks, eta=eta)
     if not rs:
         raise ValueError(f"fig_realTissue: no run of grid eta_rg4.8 with eta = {eta:g}")
-    groups = []
-    for i, path in enumerate(params["real_tissue"]["meshes"]):
+    groups, missing = [], []
+    for i, entry in enumerate(params["real_tissue"]["meshes"]):
+        path = resolve_mesh(entry)
+        if path is None:   # e.g. a clone without ../shared: draw the dome alone and say so
+            missing.append(str(entry))
+            continue
         d = real_cells(path)
         colour, ls = REAL_STYLES[i % len(REAL_STYLES)]
         groups.append((f"real: {d['sample'].iloc[0]} ({len(d)} of {d['cells_total'].iloc[0]} cells)", colour, ls,
@@ -114,6 +134,13 @@ def realTissue(runs, params):
     fig.legend(handles, labels, loc="lower center", ncol=2, fontsize=7, bbox_to_anchor=(0.5, -0.02))
     fig.suptitle(f"Real meristem (MorphoGraphX, cells off the mesh border) and the simulated dome "
                  f"($\\kappa_f$={kf:g}, $\\kappa_s$={ks:g}, $\\eta$={eta:g}; cells off the fixed rim)", fontsize=8.5)
+    if missing:
+        import warnings
+
+        warnings.warn(f"fig_realTissue: real meshes not found, drawn without them: {', '.join(missing)} "
+                      "(set PLANTDEV_REAL_TISSUE to their folder)")
+        axes[1].text(0.5, 0.5, "real meshes not found:\n" + "\n".join(Path(m).name for m in missing),
+                     transform=axes[1].transAxes, ha="center", va="center", fontsize=7, color="#D55E00")
     fig.tight_layout(rect=(0, 0.14, 1, 0.95))
     data = pd.concat(rows, ignore_index=True)
     keep = ["group", "source", "sample", "seed", "step", "area_total", "label", "cell", "region", "cells_total",
