@@ -124,8 +124,7 @@ def locked_fractions(tissue: Tissue, locked: np.ndarray) -> dict:
     """Fraction of locked cells (no rest-shape growth in either direction) per region and
     among the cells that touch the fixed base: the tissue-table columns ``locked_<region>``
     and ``locked_base``."""
-    base = np.zeros(tissue.n_cells, dtype=bool)
-    base[tissue.topology.fan_cell[tissue.fixed[tissue.topology.fan_a]]] = True
+    base = feedback_exempt_cells(tissue.topology, tissue.fixed, "fixed_base")   # the cells on the base
     out = {}
     for code, name in ((PRIMORDIUM, "primordium"), (BOUNDARY, "boundary"), (MERISTEM, "meristem")):
         sel = tissue.region == code
@@ -135,28 +134,30 @@ def locked_fractions(tissue: Tissue, locked: np.ndarray) -> dict:
     return out
 
 
-PROFILE_COLUMNS = ("displacement_max", "displacement_cell", "energy_drop_elastic", "energy_drop_bending",
-                   "energy_drop_pressure", "energy_drop_barrier")
+ENERGY_TERMS = ("elastic", "bending", "pressure", "barrier")
 
 
-def relax_profile(profile: dict | None) -> dict:
+def relax_profile(profile: dict | None, terms) -> dict:
     """The tissue-table columns that say what the relaxation into a step moved (NaN at step 0):
     the largest vertex displacement from the relaxation's start and a cell at that vertex,
-    and the energy released per term (start minus relaxed; the barrier's share is
-    ``energy_drop_barrier`` over their sum)."""
+    and the energy released per term (the start's, kept in ``profile``, minus the relaxed
+    step's ``terms``; the barrier's share is ``energy_drop_barrier`` over their sum)."""
     profile = profile or {}
-    return {k: float(profile.get(k, float("nan"))) for k in PROFILE_COLUMNS}
+    out = {k: float(profile.get(k, float("nan"))) for k in ("displacement_max", "displacement_cell")}
+    for t in ENERGY_TERMS:
+        out[f"energy_drop_{t}"] = float(profile.get(f"start_{t}", float("nan"))) - float(getattr(terms, t))
+    return out
 
 
 def _relax_profile(model: Model, tissue: Tissue, rest, X0: np.ndarray, result: RelaxResult) -> dict:
+    """What the relaxation from ``X0`` moved, and the energy terms at its start (the relaxed
+    ones are the next step's ``terms``): kept in the stepper state, so checkpoints carry it."""
     topo = tissue.topology
     d = np.linalg.norm(result.vertices - X0, axis=1)
     v = int(np.argmax(d))
     e0 = model.energy.evaluate(X0, topo, rest, grad=False)
-    e1 = model.energy.evaluate(result.vertices, topo, rest, grad=False)
     return {"displacement_max": float(d[v]), "displacement_cell": float(topo.fan_cell[np.argmax(topo.fan_a == v)]),
-            **{f"energy_drop_{t}": float(getattr(e0, t) - getattr(e1, t))
-               for t in ("elastic", "bending", "pressure", "barrier")}}
+            **{f"start_{t}": float(getattr(e0, t)) for t in ENERGY_TERMS}}
 
 
 def _region_area(area, region, which):
@@ -350,9 +351,7 @@ class _Progress:
 
     def __init__(self, bar: bool, area0: float, target: float | None, max_steps: int,
                  every_steps: int | None = None, every_seconds: float | None = None):
-        import logging
-
-        self.log = logging.getLogger("simulator.run")
+        self.log = _LOG
         self.area0, self.target, self.max_steps = float(area0), target, int(max_steps)
         self.every_steps = LOG_EVERY_STEPS if every_steps is None else every_steps
         self.every_seconds = LOG_EVERY_SECONDS if every_seconds is None else every_seconds
@@ -637,7 +636,7 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         trow["rejected_steps"] = np.array([rejected])
         trow["over_tolerance"] = np.array([over_tolerance])
         trow.update(locked_fractions(tissue, gstep.locked))
-        trow.update({k: np.array([v]) for k, v in relax_profile(stepper.get("profile")).items()})
+        trow.update({k: np.array([v]) for k, v in relax_profile(stepper.get("profile"), terms).items()})
         writer.add("tissue", trow)
         writer.add("cells", measure.cell_rows(tissue, geo, M0, gstep))
         if done or stop_message or tissue.step % every == 0:
