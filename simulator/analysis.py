@@ -48,8 +48,8 @@ def run_summary(tissue: pd.DataFrame, cells: pd.DataFrame) -> pd.DataFrame:
             fit = growth_ratio(out)
         except (RuntimeError, ValueError, TypeError):   # a fit that does not converge stays NaN
             pass
-    for k, v in fit.items():
-        out[k] = float(v)   # the run's fitted rates, on every row
+    for k in FIT_COLUMNS:
+        out[k] = float(fit[k])   # the run's fitted rates, on every row
     return out
 
 
@@ -86,6 +86,17 @@ def growth_ratio(summary: pd.DataFrame) -> dict:
     _, kf = fit_exponential(t, summary["mean_area_primordium"].to_numpy())
     _, ks = fit_exponential(t, summary["mean_area_meristem"].to_numpy())
     return {"kappa_star_f": kf, "kappa_star_s": ks, "r_g": kf / ks if ks != 0 else np.nan}
+
+
+FIT_COLUMNS = ("kappa_star_f", "kappa_star_s", "r_g")
+
+
+def fitted_growth_ratio(summary: pd.DataFrame) -> dict:
+    """The run's fitted rates as :func:`run_summary` stores them (every row holds the same
+    values); fitted afresh from the summary when they are absent."""
+    if all(c in summary for c in FIT_COLUMNS) and len(summary):
+        return {c: float(summary[c].iloc[0]) for c in FIT_COLUMNS}
+    return growth_ratio(summary)
 
 
 def slope(x: np.ndarray, y: np.ndarray) -> float:

@@ -38,47 +38,44 @@ def _rho(x, y):
     return float(spearmanr(x[ok], y[ok]).statistic)
 
 
-def wall_shrink_change(n_steps: int = 5) -> float:
-    """Largest relative change of the shape-matrix eigenvalues of a hexagon whose one wall
-    shrinks to nothing (its two vertices meet at the wall's midpoint), cf. fig:cellDistorted2d."""
+def _pinched_hexagons(n_steps: int):
+    """A regular hexagon (circumradius 1, z = 0) whose wall v0-v1 shrinks in ``n_steps`` to
+    nothing (its two vertices meet at the wall's midpoint), cf. fig:cellDistorted2d."""
     ang = np.deg2rad(30 + 60 * np.arange(6))
     X = np.stack([np.cos(ang), np.sin(ang), np.zeros(6)], axis=1)
-    topo = Topology.from_polygons([np.arange(6)], 6)
-    base = None
-    worst = 0.0
+    mid = 0.5 * (X[0] + X[1])
     for t in np.linspace(0, 1, n_steps):
         Y = X.copy()
-        mid = 0.5 * (X[0] + X[1])
-        Y[0] = X[0] + t * (mid - X[0])
-        Y[1] = X[1] + t * (mid - X[1])
+        Y[0], Y[1] = X[0] + t * (mid - X[0]), X[1] + t * (mid - X[1])
+        yield Y
+
+
+def _largest_relative_change(eigs) -> float:
+    eigs = np.asarray(list(eigs))
+    return float(np.max(np.abs(eigs - eigs[0]) / eigs[0]))
+
+
+def wall_shrink_change(n_steps: int = 5) -> float:
+    """Largest relative change of the shape-matrix eigenvalues (per area^2: shapes, not
+    sizes) of a hexagon whose one wall shrinks to nothing."""
+    topo = Topology.from_polygons([np.arange(6)], 6)
+
+    def eigs(Y):
         C, _ = geometry.centroids(Y, topo)
         sc = geometry.shape_matrix(Y, C, topo)
-        eig = np.array([0.5 * (sc.trace + sc.gap), 0.5 * (sc.trace - sc.gap)]).ravel()
-        area_scale = sc.area[0] ** 2
-        eig = eig / area_scale  # compare shapes, not sizes
-        if base is None:
-            base = eig
-        worst = max(worst, float(np.max(np.abs(eig - base) / base)))
-    return worst
+        return np.array([0.5 * (sc.trace + sc.gap), 0.5 * (sc.trace - sc.gap)]).ravel() / sc.area[0] ** 2
+
+    return _largest_relative_change(eigs(Y) for Y in _pinched_hexagons(n_steps))
 
 
 def wall_tensor_change(n_steps: int = 5) -> float:
     """The same hexagon measured by a wall-based shape measure, the texture tensor
     ``sum_walls e e^T / sum_walls |e|^2``: largest relative change of its eigenvalues."""
-    ang = np.deg2rad(30 + 60 * np.arange(6))
-    X = np.stack([np.cos(ang), np.sin(ang)], axis=1)
-    base, worst = None, 0.0
-    for t in np.linspace(0, 1, n_steps):
-        Y = X.copy()
-        mid = 0.5 * (X[0] + X[1])
-        Y[0], Y[1] = X[0] + t * (mid - X[0]), X[1] + t * (mid - X[1])
-        e = np.roll(Y, -1, axis=0) - Y
-        W = np.einsum("ei,ej->ij", e, e) / np.einsum("ei,ei->", e, e)
-        eig = np.linalg.eigvalsh(W)
-        if base is None:
-            base = eig
-        worst = max(worst, float(np.max(np.abs(eig - base) / base)))
-    return worst
+    def eigs(Y):
+        e = (np.roll(Y, -1, axis=0) - Y)[:, :2]
+        return np.linalg.eigvalsh(np.einsum("ei,ej->ij", e, e) / np.einsum("ei,ei->", e, e))
+
+    return _largest_relative_change(eigs(Y) for Y in _pinched_hexagons(n_steps))
 
 
 def compression_response(etas=(0.0, 2.0, 4.0, 8.0)) -> list[float]:
@@ -113,7 +110,8 @@ def _claim(n, statement, quantity, paper, parts, measured, note=""):
     return {"claim": n, "statement": statement, "quantity": quantity, "paper": paper,
             "test": " and ".join(f"{p['name']} {p['op']} {p['threshold']:g}" for p in parts),
             "measured": measured, "binding": bind["name"], "op": bind["op"], "value": bind["value"],
-            "threshold": bind["threshold"], "margin": bind["margin"], "pass": ok, "note": note}
+            "threshold": bind["threshold"], "margin": bind["margin"], "pass": ok, "note": note,
+            "parts": {p["name"]: p["value"] for p in parts}}
 
 
 def _fmt(x, digits=3):
@@ -273,7 +271,7 @@ def evaluate_at(runs: dict, params: dict, area: float) -> list[dict]:
 
     # 11 r_g 4.8 with eta 8 reaches the height of the eta-0 run whose fitted r_g is nearest 9.6
     h_fb = _at(eta[efb], "height", a1)
-    fits = {k: float(np.nanmean([analysis.growth_ratio(r.summary)["r_g"] for r in v])) for k, v in rg.items()}
+    fits = {k: float(np.nanmean([analysis.fitted_growth_ratio(r.summary)["r_g"] for r in v])) for k, v in rg.items()}
     k_ref = min(fits, key=lambda k: abs(fits[k] - c["rg_reference"]))
     h_ref = _at(rg[k_ref], "height", a1)
     rel11 = abs(h_fb - h_ref) / h_ref
@@ -347,7 +345,7 @@ def evaluate_at(runs: dict, params: dict, area: float) -> list[dict]:
                        [_part("smallest rise", step, ">", 0.0)], ", ".join(_fmt(x) for x in resp)))
 
     # 17 feedback leaves the fitted growth ratio unchanged
-    rgs = [float(np.nanmean([analysis.growth_ratio(r.summary)["r_g"] for r in eta[e_]])) for e_ in etas]
+    rgs = [float(np.nanmean([analysis.fitted_growth_ratio(r.summary)["r_g"] for r in eta[e_]])) for e_ in etas]
     sp17 = (np.nanmax(rgs) - np.nanmin(rgs)) / rgs[0]
     rows.append(_claim(17, "Feedback leaves the growth rates of primordium and meristem unaffected (r_g fixed)",
                        "(max - min) of the fitted r_g over eta / r_g(eta 0), r_g 4.8 rates", "r_g fixed",
@@ -378,12 +376,9 @@ def evaluate(runs: dict, params: dict, table_s2: pd.DataFrame | None = None) -> 
             sub = {k: [r for r in v if int(r.scene["seed"]) == s] for k, v in runs.items()}
             rows = pd.DataFrame(evaluate_at(sub, params, a1))
             per.append(rows.set_index("claim"))
-        # the same binding part in every seed: read it by name
-        vals = []
-        for c_, bind in zip(main["claim"], main["binding"]):
-            v = [p.loc[c_, "value"] if p.loc[c_, "binding"] == bind else np.nan for p in per]
-            vals.append(v)
-        vals = np.array(vals, float)
+        # the seed mean's binding part, read by name in every seed (a seed may bind elsewhere)
+        vals = np.array([[p.loc[c_, "parts"].get(bind, np.nan) for p in per]
+                         for c_, bind in zip(main["claim"], main["binding"])], float)
         main["value_sd"] = np.nanstd(vals, axis=1, ddof=1) if vals.shape[1] > 1 else 0.0
         main["value_min"] = np.nanmin(vals, axis=1)
         main["value_max"] = np.nanmax(vals, axis=1)
@@ -393,6 +388,7 @@ def evaluate(runs: dict, params: dict, table_s2: pd.DataFrame | None = None) -> 
         main["seeds_passing"] = main["pass"].astype(int)
     stopped = {k: [r.folder.name for r in v if getattr(r, "stopped_early", False)] for k, v in runs.items()}
     notes = "; ".join(f"{k}: {len(v)} run(s) stopped early" for k, v in stopped.items() if v)
+    main = main.drop(columns="parts")
     if notes:
         main.attrs["stopped"] = notes
     return main

@@ -48,7 +48,7 @@ def table_s2(runs) -> pd.DataFrame:
     mean; ``r_g_sd`` is the replicate spread)."""
     rows = []
     for r in runs:
-        fit = analysis.growth_ratio(r.summary)
+        fit = analysis.fitted_growth_ratio(r.summary)
         kf, ks = r.rates
         rows.append({"kappa_s": ks, "kappa_f": kf, "kappa_star_s": fit["kappa_star_s"],
                      "kappa_star_f": fit["kappa_star_f"], "input_ratio": kf / ks, "r_g": fit["r_g"],

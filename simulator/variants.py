@@ -26,7 +26,7 @@ def run_table(runs, areas=(850.0, 800.0)) -> pd.DataFrame:
     rows = []
     for r in runs:
         s = r.summary
-        fit = analysis.growth_ratio(s) if len(s) > 2 else {"r_g": np.nan}
+        fit = analysis.fitted_growth_ratio(s) if len(s) > 2 else {"r_g": np.nan}
         last = s.iloc[-1]
         at = {f"{c}_{a:g}": analysis.value_at_area(s, c, a) for a in areas for c in ("height", "area_primordium")}
         rows.append({"run": r.folder.name, "eta": r.eta, "kappa_f": r.rates[0], "kappa_s": r.rates[1],

@@ -184,7 +184,7 @@ def growthRationChangeComparision(runs, params):
         df = _curves_by(rs, params, ["height"], lambda r: r.rates, ("kappa_f", "kappa_s"))
         fits = {}
         for r in rs:
-            fits.setdefault(r.rates, []).append(analysis.growth_ratio(r.summary)["r_g"])
+            fits.setdefault(r.rates, []).append(analysis.fitted_growth_ratio(r.summary)["r_g"])
         pairs = sorted(set(zip(df["kappa_f"], df["kappa_s"])))
         for (kf, ks), c, ls in zip(pairs, ["C0", "C3", "C2", "C1"], ["-", "--", ":", "-."]):
             rg = np.mean(fits[(kf, ks)])
