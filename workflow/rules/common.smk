@@ -91,11 +91,14 @@ wildcard_constraints:
     study_variant=r"[^_/]+",
 
 
+def run_name(values):
+    """Name of one run (a mapping of PARAMS values), as the Paramspace formats its instances."""
+    return "_".join(f"{k}~{values[k]}" for k in PARAMS)
+
+
 def run_dir(point, seed):
-    """Folder of one run, formatted as the Paramspace formats its instances."""
-    values = dict(point, seed=seed)
-    name = "_".join(f"{k}~{values[k]}" for k in PARAMS)
-    return f"{RUNS_DIR}/{name}"
+    """Folder of one run."""
+    return f"{RUNS_DIR}/{run_name(dict(point, seed=seed))}"
 
 
 def set_files(name, filename):
@@ -112,8 +115,7 @@ def scene_of(inst):
     """The complete scene of one run (a mapping of PARAMS values): the base keys, the
     variant's keys, then the point's parameters."""
     scene = merge_dicts(config["base"], VARIANTS[inst["variant"]])
-    name = "_".join(f"{k}~{inst[k]}" for k in PARAMS)
-    scene["name"] = f"{SCENE}-{name}"
+    scene["name"] = f"{SCENE}-{run_name(inst)}"
     scene["seed"] = int(inst["seed"])
     growth = scene.setdefault("growth", {})
     growth.update(kappa_f=float(inst["kappa_f"]), kappa_s=float(inst["kappa_s"]), eta=float(inst["eta"]))
@@ -166,7 +168,7 @@ def _check_config():
             validate(scene_of(row), "config")
         except SceneError as e:
             where = "variants.study." + row["variant"] if row["variant"] != DEFAULT_VARIANT else "base"
-            raise ValueError(f"{e} (in the scene of run {'_'.join(f'{k}~{row[k]}' for k in PARAMS)}: "
+            raise ValueError(f"{e} (in the scene of run {run_name(row)}: "
                              f"check {where} and the grids)") from None
 
 
