@@ -189,3 +189,24 @@ def load_oracle(name: str) -> dict:
     d = {k: z[k] for k in z.files}
     d["meta"] = json.loads(str(z["meta_json"]))
     return d
+
+
+def one_error_line(capsys) -> str:
+    """The CLI's stderr after a refused command: exactly one ``error:`` line, no traceback."""
+    cap = capsys.readouterr()
+    lines = cap.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error:"), cap.err
+    assert "Traceback" not in cap.err
+    return lines[0]
+
+
+def numbers_in(d):
+    """Every number (not bool) of a nested mapping/list, depth first."""
+    if isinstance(d, dict):
+        for v in d.values():
+            yield from numbers_in(v)
+    elif isinstance(d, list):
+        for v in d:
+            yield from numbers_in(v)
+    elif isinstance(d, (int, float)) and not isinstance(d, bool):
+        yield d

@@ -28,6 +28,7 @@ from hypothesis import strategies as st
 
 from simulator.__main__ import main
 from simulator.scene import DEFAULTS, SCHEMA, SceneError, load_scene, validate
+from conftest import numbers_in
 
 ROOT = Path(__file__).resolve().parents[1]
 SECTIONS = [k for k, v in DEFAULTS.items() if isinstance(v, dict)]
@@ -159,17 +160,6 @@ def _names_a_field(msg: str, data) -> bool:
     return any(f"field '{p}'" in msg or f"fields '{p}'" in msg for p in paths)
 
 
-def _numbers(d):
-    if isinstance(d, dict):
-        for v in d.values():
-            yield from _numbers(v)
-    elif isinstance(d, list):
-        for v in d:
-            yield from _numbers(v)
-    elif isinstance(d, (int, float)) and not isinstance(d, bool):
-        yield d
-
-
 def check_scene(data):
     try:
         scene = validate(data)
@@ -181,7 +171,7 @@ def check_scene(data):
     assert again.data == scene.data
     q, r = scene["primordium"]["axial"]              # ... its primordium is a cell (exact integers) ...
     assert (abs(q) + abs(r) + abs(q + r)) // 2 <= scene["lattice"]["rings"] - 1
-    for x in _numbers(scene.data):                   # ... and its numbers are floats
+    for x in numbers_in(scene.data):                   # ... and its numbers are floats
         if x is not scene["seed"]:
             assert math.isfinite(float(x))
     return "valid"

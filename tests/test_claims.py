@@ -208,3 +208,30 @@ def test_binding_part_is_a_failing_one_even_when_undefined():
     parts = [C._part("a", 1.0, ">", 0.8), C._part("c", 0.85, ">", 0.8)]
     row = C._claim(7, "s", "q", "p", parts, "m")
     assert row["pass"] and row["binding"] == "c" and row["margin"] == pytest.approx(0.05)
+
+
+def test_ci_configuration_judges_with_the_paper_thresholds():
+    """config/ci.yaml repeats the thresholds (a config file cannot include another): they
+    must be the paper configuration's, value for value."""
+    paper = yaml.safe_load((ROOT / "config/config.yaml").read_text())["claims"]["thresholds"]
+    ci = yaml.safe_load((ROOT / "config/ci.yaml").read_text())["claims"]["thresholds"]
+    assert {k: v["value"] for k, v in ci.items()} == {k: v["value"] for k, v in paper.items()}
+
+
+def test_seed_spread_reads_the_same_part_in_every_seed():
+    """Seed 2 binds on another part than the seed mean: its number for the mean's binding part
+    still enters the spread (claim 4: the A_p spread of both seeds)."""
+    p = params()
+    a, b = paper_like(), paper_like()
+    for runs, seed in ((a, 1), (b, 2)):
+        for v in runs.values():
+            for r in v:
+                r.scene["seed"] = seed
+    # seed 2: h falls with eta (rho binds), A_p spread 0.2
+    b["eta"] = [run(eta=e, seed=2, h_end=1.0 - 0.02 * e, ap_end=50.0 * (1 + 0.2 * e / 16)) for e in ETAS]
+    both = {k: a[k] + b[k] for k in a}
+    both["cells_eta"] = both["eta"]
+    r4 = C.evaluate(both, p).set_index("claim").loc[4]
+    assert r4["binding"] == "A_p spread"
+    assert r4["value_max"] == pytest.approx(0.2, rel=1e-6) and np.isfinite(r4["value_sd"])
+    assert "parts" not in C.evaluate(a, p)

@@ -25,6 +25,7 @@ from simulator import __main__ as cli
 from simulator import io
 from simulator.__main__ import main
 from simulator.io import TABLES, TIMING_COLUMNS
+from conftest import one_error_line
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = {"lattice": {"rings": 3}, "primordium": {"axial": [0, 1]}, "growth": {"integrator": "euler", "dt": 1.0},
@@ -36,14 +37,6 @@ CUBE_F = [[(-1, -1, -1), (-1, 1, -1), (1, 1, -1), (1, -1, -1)], [(-1, -1, 1), (1
           [(-1, -1, -1), (-1, -1, 1), (-1, 1, 1), (-1, 1, -1)], [(1, -1, -1), (1, 1, -1), (1, 1, 1), (1, -1, 1)]]
 CUBE = "".join(f"v {x} {y} {z}\n" for x, y, z in CUBE_V) + \
     "".join("f " + " ".join(str(_I[c]) for c in f) + "\n" for f in CUBE_F)
-
-
-def one_error_line(capsys) -> str:
-    cap = capsys.readouterr()
-    lines = cap.err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error:"), cap.err
-    assert "Traceback" not in cap.err
-    return lines[0]
 
 
 def snapshot(folder: Path) -> dict:

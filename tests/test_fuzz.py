@@ -28,7 +28,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from conftest import cube_sphere, random_rotation, uv_sphere
+from conftest import cube_sphere, numbers_in, random_rotation, uv_sphere
 from simulator import geometry, measure
 from simulator.lattice import build_dome
 from simulator.obj import MeshError, MeshWarning, read_obj
@@ -138,17 +138,6 @@ def _keys(d):
             yield from _keys(v)
 
 
-def _numbers(d):
-    if isinstance(d, dict):
-        for v in d.values():
-            yield from _numbers(v)
-    elif isinstance(d, list):
-        for v in d:
-            yield from _numbers(v)
-    elif isinstance(d, (int, float)) and not isinstance(d, bool):
-        yield d
-
-
 def test_fuzz_scenes(tmp_path):
     counts = Counter()
     p = tmp_path / "fuzz.yaml"
@@ -168,7 +157,7 @@ def test_fuzz_scenes(tmp_path):
             counts["refused"] += 1
             return
         counts["valid"] += 1
-        assert all(math.isfinite(float(x)) for x in _numbers(scene.data)), scene.data
+        assert all(math.isfinite(float(x)) for x in numbers_in(scene.data)), scene.data
         assert validate(json.loads(scene.to_json())).data == scene.data
         lat = scene["lattice"]
         if lat["rings"] <= 14:

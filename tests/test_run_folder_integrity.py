@@ -28,6 +28,7 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
+from conftest import one_error_line
 from simulator import io
 from simulator.__main__ import main
 from simulator.io import TABLES, TIMING_COLUMNS
@@ -131,14 +132,6 @@ def assert_clean_and_complete(out: Path) -> None:
     assert not (out / "parts").exists()
     assert (out / io.MARKER).is_file()
     assert [p.name for p in out.rglob("*.tmp")] == []
-
-
-def one_error_line(capsys) -> str:
-    cap = capsys.readouterr()
-    lines = cap.err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error:"), cap.err
-    assert "Traceback" not in cap.err
-    return lines[0]
 
 
 @pytest.fixture(scope="module")
