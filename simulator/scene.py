@@ -197,8 +197,8 @@ class _Loader(yaml.SafeLoader):
         if isinstance(node, yaml.MappingNode):
             seen = {}
             for key_node, _ in node.value:
-                if key_node.tag == "tag:yaml.org,2002:merge":
-                    continue
+                if key_node.tag == "tag:yaml.org,2002:merge" or not isinstance(key_node, yaml.ScalarNode):
+                    continue   # a collection key is unhashable: SafeConstructor refuses it where PyYAML does
                 key = self.construct_object(key_node, deep=True)
                 try:
                     first = seen.get(key)

@@ -254,3 +254,13 @@ def test_every_allowed_radius_builds_a_valid_dome(rings, factor):
 
 def test_defaults_still_valid():
     assert validate({}).data["lattice"] == DEFAULTS["lattice"]
+
+
+@pytest.mark.parametrize("text", ["? ? ? name: x\n", "? [a]\n: 1\n", "{a: 1}: 2\n", "x:\n  ? ? b\n"])
+def test_unhashable_keys_are_named_where_pyyaml_names_them(text):
+    """Nested collection keys (the case hypothesis found): the position is PyYAML's own."""
+    with pytest.raises(yaml.MarkedYAMLError) as ref:
+        yaml.load(text, Loader=yaml.SafeLoader)
+    mark = ref.value.problem_mark
+    with pytest.raises(SceneError, match=f"line {mark.line + 1}, column {mark.column + 1}"):
+        load_yaml_strict(text, "s.yaml")
