@@ -60,7 +60,7 @@ variants:                 # `snakemake variants` (part of `all`): the model choi
     material-frame: {mechanics: {rest_frame: material}}     # M0 carried with the cell instead of coaxial with M
     authors-noise: {growth: {noise_model: authors}}         # k_c ~ U(max(0, k - 0.25), k + 0.25) per cell and step
   replicates: 1           # seeds per variant point (the default's seed spread is in results/claims.csv)
-  replicates_of: {fixed-base: 3, none: 3}   # the two exemption variants, whose verdict counts are closest, on 3 seeds (fixed-base's are the paper runs)
+  paper_grids: [fixed-base, none]   # the two exemption variants, whose verdict counts are closest, on the paper's own grids and seeds (fixed-base's are the paper runs)
   stop: {max_time: 700.0, max_steps: 600}   # arrested variants end here (eta 0 needs growth time ~115, the slowest default ~180)
   grids:                  # the points every claim needs, coarser than `grids`
     rg_sweep: {kappa_s: 0.05, kappa_f: [0.05, 0.1, 0.15, 0.25, 0.5, 0.75, 0.95]}

@@ -77,8 +77,11 @@ def _sets(g, variant=None):
 SEEDS = [config["seed"] + r for r in range(config["replicates"])]
 SETS = _sets(config["grids"])
 _vrep = config["variants"].get("replicates_of", {})
-VSEEDS = {v: [config["seed"] + r for r in range(_vrep.get(v, config["variants"]["replicates"]))] for v in VARIANTS}
-VSETS = {v: _sets(config["variants"]["grids"], v) for v in VARIANTS}
+PAPER_GRID_VARIANTS = config["variants"].get("paper_grids", [])   # judged on the paper's grids and seeds
+VSEEDS = {v: SEEDS if v in PAPER_GRID_VARIANTS else
+          [config["seed"] + r for r in range(_vrep.get(v, config["variants"]["replicates"]))] for v in VARIANTS}
+VSETS = {v: _sets(config["grids"] if v in PAPER_GRID_VARIANTS else config["variants"]["grids"], v)
+         for v in VARIANTS}
 _rows = [dict(p, seed=s) for pts in SETS.values() for p in pts for s in SEEDS]
 _rows += [dict(p, seed=s) for v, sets in VSETS.items() for pts in sets.values() for p in pts for s in VSEEDS[v]]
 RUNSPACE = Paramspace(pd.DataFrame(_rows, columns=PARAMS).drop_duplicates().reset_index(drop=True),
@@ -145,6 +148,10 @@ def _check_config():
                          f"({f['area_stop']})")
     if DEFAULT_VARIANT not in VARIANTS:
         raise ValueError(f"config: variants.default {DEFAULT_VARIANT!r} is not one of variants.study "
+                         f"{sorted(VARIANTS)}")
+    unknown = sorted(set(PAPER_GRID_VARIANTS) - set(VARIANTS))
+    if unknown:
+        raise ValueError(f"config: variants.paper_grids names {unknown}, which are not in variants.study "
                          f"{sorted(VARIANTS)}")
     if VARIANTS[DEFAULT_VARIANT]:
         raise ValueError(f"config: variants.study.{DEFAULT_VARIANT} (the default) must be empty: the default "
