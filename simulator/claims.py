@@ -12,6 +12,7 @@ import pandas as pd
 from scipy.stats import spearmanr
 
 from . import analysis, geometry, growth
+from .layout import run_label
 from .tissue import Topology
 
 
@@ -386,7 +387,7 @@ def evaluate(runs: dict, params: dict, table_s2: pd.DataFrame | None = None) -> 
     else:
         main["value_sd"], main["value_min"], main["value_max"] = np.nan, main["value"], main["value"]
         main["seeds_passing"] = main["pass"].astype(int)
-    stopped = {k: [r.folder.name for r in v if getattr(r, "stopped_early", False)] for k, v in runs.items()}
+    stopped = {k: [run_label(r.folder) for r in v if getattr(r, "stopped_early", False)] for k, v in runs.items()}
     notes = "; ".join(f"{k}: {len(v)} run(s) stopped early" for k, v in stopped.items() if v)
     main = main.drop(columns="parts")
     if notes:

@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 
 from . import analysis
+from .layout import run_label
 from .scene import validate
 
 
@@ -92,19 +93,35 @@ def render_table(t: pd.DataFrame, png: str, title: str) -> None:
     plt.close(fig)
 
 
+def benchmark_files(benchmarks_dir) -> dict[str, Path]:
+    """Snakemake's benchmark files of the runs, by run label (:func:`simulator.layout.run_label`):
+    ``<benchmarks_dir>/variant=.../seed=1.tsv`` is the benchmark of the run folder
+    ``.../variant=.../seed=1``."""
+    return {run_label(p.with_suffix("")): p for p in sorted(Path(benchmarks_dir).rglob("*.tsv"))}
+
+
 def run_statistics(folders, benchmarks_dir) -> pd.DataFrame:
     """One row per run: status, steps, final A_T, Snakemake wall time (if benchmarked),
     relaxation seconds and evaluations, worst final force, and the cost distribution of
-    :func:`simulator.analysis.cost_statistics` (hard steps and their time share); slowest first."""
+    :func:`simulator.analysis.cost_statistics` (hard steps and their time share); slowest first.
+
+    Parameters
+    ----------
+    folders : list of Path
+        Run folders; each row's ``run`` is the folder's label (its ``key=value`` path).
+    benchmarks_dir : Path
+        Where the simulate rule's benchmarks are (:func:`benchmark_files`).
+    """
     import json
 
+    bench = benchmark_files(benchmarks_dir)
     rows = []
     for f in folders:
         t = pd.read_parquet(f / "tissue.parquet")
         st = json.loads((f / "run.json").read_text()) if (f / "run.json").exists() else {}
-        bench = list(Path(benchmarks_dir).rglob(f"{f.name}.tsv"))
-        wall = float(pd.read_csv(bench[0], sep="\t")["s"].iloc[0]) if bench else float("nan")
-        rows.append({"run": f.name, "status": st.get("status", "?"), "steps": int(t["step"].iloc[-1]),
+        b = bench.get(run_label(f))
+        wall = float(pd.read_csv(b, sep="\t")["s"].iloc[0]) if b is not None else float("nan")
+        rows.append({"run": run_label(f), "status": st.get("status", "?"), "steps": int(t["step"].iloc[-1]),
                      "final_area_total": float(t["area_total"].iloc[-1]), "wall_seconds": wall,
                      "relax_seconds": analysis.relax_seconds(t),
                      "evaluations": analysis.relax_evaluations(t),

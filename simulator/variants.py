@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 
 from . import analysis
+from .layout import run_label
 
 
 def run_table(runs, areas=(850.0, 800.0)) -> pd.DataFrame:
@@ -29,7 +30,7 @@ def run_table(runs, areas=(850.0, 800.0)) -> pd.DataFrame:
         fit = analysis.fitted_growth_ratio(s) if len(s) > 2 else {"r_g": np.nan}
         last = s.iloc[-1]
         at = {f"{c}_{a:g}": analysis.value_at_area(s, c, a) for a in areas for c in ("height", "area_primordium")}
-        rows.append({"run": r.folder.name, "eta": r.eta, "kappa_f": r.rates[0], "kappa_s": r.rates[1],
+        rows.append({"run": run_label(r.folder), "eta": r.eta, "kappa_f": r.rates[0], "kappa_s": r.rates[1],
                      "mu_b": float(r.scene["mechanics"]["mu_b"]), "lam": float(r.scene["mechanics"]["lam"]),
                      "division": bool(r.scene["division"]["enabled"]), "seed": int(r.scene["seed"]),
                      "status": r.status.get("status", "?"), "message": r.status.get("message", ""),

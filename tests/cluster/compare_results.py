@@ -2,9 +2,9 @@
 
     python tests/cluster/compare_results.py SLURM_CLONE LOCAL_CLONE SCENE FIGURE_LABEL
 
-Checks that both clones have the same runs under results/ci/runs/SCENE/, that each run's
-tissue.parquet (less its `seconds` wall-time column) and cells.parquet are identical, and that
-results/ci/figures/FIGURE_LABEL.data.csv is identical. Prints one PASS/FAIL line per check
+Checks that both clones have the same runs under results/ci/runs/SCENE/ (the key=value/...
+run folders), that each run's tissue.parquet (less its `seconds` wall-time column) and
+cells.parquet are identical, and that results/ci/figures/FIGURE_LABEL.data.csv is identical. Prints one PASS/FAIL line per check
 (run_slurm_test.sh counts them).
 """
 from __future__ import annotations
@@ -16,6 +16,7 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 from simulator.io import TIMING_COLUMNS as TIMING  # noqa: E402  wall times: the only columns that differ
+from simulator.layout import find_run_folders  # noqa: E402
 
 
 def line(ok: bool, name: str, detail: str = "") -> bool:
@@ -31,10 +32,15 @@ def same_frame(a: pd.DataFrame, b: pd.DataFrame) -> tuple[bool, str]:
         return False, " ".join(str(e).split())[:400]
 
 
+def runs_of(root: Path) -> list[str]:
+    """The run folders below root (key=value/.../seed=N, any depth), relative to it."""
+    return [d.relative_to(root).as_posix() for d in find_run_folders(root)]
+
+
 def main(slurm: Path, local: Path, scene: str, figure: str) -> int:
     failed = 0
-    runs_s = sorted(p.parent.name for p in (slurm / "results/ci/runs" / scene).glob("*/tissue.parquet"))
-    runs_l = sorted(p.parent.name for p in (local / "results/ci/runs" / scene).glob("*/tissue.parquet"))
+    runs_s = runs_of(slurm / "results/ci/runs" / scene)
+    runs_l = runs_of(local / "results/ci/runs" / scene)
     failed += not line(bool(runs_s) and runs_s == runs_l, "same runs in both clones",
                        f"{len(runs_s)} SLURM, {len(runs_l)} local")
     for run in sorted(set(runs_s) & set(runs_l)):

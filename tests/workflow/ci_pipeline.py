@@ -23,6 +23,7 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 from simulator.io import TIMING_COLUMNS  # noqa: E402
+from simulator.layout import find_run_folders  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 REF = ROOT / "tests/data/ci_reference"
@@ -31,6 +32,7 @@ RUNS = ROOT / "results/ci/runs/ci"
 # tolerances allow for a different BLAS/CPU summation order, not for a different result.
 RTOL_TABLE = 1e-6
 RTOL_CLAIMS = 1e-6
+PARAMS = ["variant", "kappa_f", "kappa_s", "eta", "mu_b", "lam", "division", "seed"]   # workflow/rules/common.smk
 
 
 def snakemake(*args) -> float:
@@ -80,6 +82,19 @@ def columns_check() -> tuple[str, bool, str]:
             bool(files) and not gaps, f"{len(files)} files; {detail}")
 
 
+def run_folders() -> list[Path]:
+    """Every run folder of the CI configuration (the folders holding a tissue.parquet, at
+    any depth below RUNS)."""
+    return find_run_folders(RUNS)
+
+
+def hive_path(folder: Path) -> bool:
+    """True if a run folder is RUNS/key=value/.../seed=N, one level per parameter."""
+    parts = folder.relative_to(RUNS).parts
+    return len(parts) == len(PARAMS) and [p.split("=", 1)[0] for p in parts] == PARAMS and \
+        all("=" in p for p in parts)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--update-reference", action="store_true")
@@ -126,8 +141,11 @@ def main() -> int:
                 for a, b in zip(cl["measured"], rc["measured"]))
     checks.append(("claims: measured numbers match the reference (rtol 1e-6)", close, ""))
     # determinism: rerun every simulation with the same seeds
-    first = {d.name: pd.read_parquet(d / "tissue.parquet") for d in RUNS.iterdir()}
-    cells_first = {d.name: pd.read_parquet(d / "cells.parquet") for d in RUNS.iterdir()}
+    folders = run_folders()
+    checks.append(("the runs are Hive-style key=value folders (variant=.../seed=N)", bool(folders) and
+                   all(hive_path(d) for d in folders), f"{len(folders)} run folders"))
+    first = {d.relative_to(RUNS): pd.read_parquet(d / "tissue.parquet") for d in folders}
+    cells_first = {d.relative_to(RUNS): pd.read_parquet(d / "cells.parquet") for d in folders}
     shutil.rmtree(RUNS)
     snakemake("all", "--forcerun", "simulate")   # the figures exist, so force the runs
     identical = all(pd.read_parquet(RUNS / k / "tissue.parquet").drop(columns=TIMING_COLUMNS).equals(v.drop(columns=TIMING_COLUMNS))

@@ -9,6 +9,12 @@ A point also names its model *variant* (``variants.study`` of the config: scene 
 laid over ``base``). The paper grids run the default variant; the variant study runs its
 own (smaller) grids under every variant. A variant that only changes who is exempt from
 the feedback is the default at eta = 0, and shares those runs.
+
+A run's folder is Hive-style, one ``key=value`` directory per parameter in PARAMS order
+(``runs/<scene>/variant=fixed-base/kappa_f=0.5/.../seed=1/``), so query tools read all runs
+as one dataset with the parameters as columns (simulator.layout). The run's scene keeps a
+flat name (``<scene>-variant~fixed-base_kappa_f~0.5_..._seed~1``): a scene name has no
+``/`` or ``=``.
 """
 import copy
 
@@ -85,23 +91,31 @@ VSETS = {v: _sets(config["grids"] if v in PAPER_GRID_VARIANTS else config["varia
 _rows = [dict(p, seed=s) for pts in SETS.values() for p in pts for s in SEEDS]
 _rows += [dict(p, seed=s) for v, sets in VSETS.items() for pts in sets.values() for p in pts for s in VSEEDS[v]]
 RUNSPACE = Paramspace(pd.DataFrame(_rows, columns=PARAMS).drop_duplicates().reset_index(drop=True),
-                      filename_params="*")
+                      filename_params=None, param_sep="=")   # one key=value directory per parameter
 RUN_PATTERN = f"{RUNS_DIR}/{RUNSPACE.wildcard_pattern}"
 
 
+# a value never holds "/" (it would add a directory level) nor "_" (it joins the scene name)
 wildcard_constraints:
     **{p: r"[^_/]+" for p in PARAMS},
     study_variant=r"[^_/]+",
 
 
+def run_path(values):
+    """Folder of one run (a mapping of PARAMS values) below RUNS_DIR, as the Paramspace
+    formats its instances: ``variant=.../kappa_f=.../.../seed=...``."""
+    return "/".join(f"{k}={values[k]}" for k in PARAMS)
+
+
 def run_name(values):
-    """Name of one run (a mapping of PARAMS values), as the Paramspace formats its instances."""
+    """Flat name of one run (a mapping of PARAMS values), for its scene's ``name``:
+    ``variant~..._kappa_f~..._..._seed~...``."""
     return "_".join(f"{k}~{values[k]}" for k in PARAMS)
 
 
 def run_dir(point, seed):
     """Folder of one run."""
-    return f"{RUNS_DIR}/{run_name(dict(point, seed=seed))}"
+    return f"{RUNS_DIR}/{run_path(dict(point, seed=seed))}"
 
 
 def set_files(name, filename):
@@ -175,7 +189,7 @@ def _check_config():
             validate(scene_of(row), "config")
         except SceneError as e:
             where = "variants.study." + row["variant"] if row["variant"] != DEFAULT_VARIANT else "base"
-            raise ValueError(f"{e} (in the scene of run {run_name(row)}: "
+            raise ValueError(f"{e} (in the scene of run {run_path(row)}: "
                              f"check {where} and the grids)") from None
 
 
@@ -183,6 +197,7 @@ _check_config()
 
 
 def all_run_files(filename):
+    """One file of every run of the Paramspace."""
     return [f"{RUNS_DIR}/{pattern}/{filename}" for pattern in RUNSPACE.instance_patterns]
 
 

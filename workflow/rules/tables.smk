@@ -48,7 +48,7 @@ rule tab_runstatistics:
                    subcategory="Tables"),
         md=RESULTS + "/tables/run_statistics.md",
     params:
-        benchmarks=RESULTS + "/benchmarks",
+        benchmarks=f"{RESULTS}/benchmarks/simulate/{SCENE}",   # the simulate rule's, by run folder
     log:
         "logs/tables/run_statistics.log",
     localrule: True

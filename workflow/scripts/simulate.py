@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 from simulator import provenance
+from simulator.layout import run_label
 from simulator.run import simulate
 from simulator.scene import validate
 
@@ -17,7 +18,7 @@ _handler = logging.StreamHandler(log)
 _handler.setFormatter(logging.Formatter("%(asctime)s %(name)s: %(message)s", "%Y-%m-%d %H:%M:%S"))
 logging.getLogger("simulator").addHandler(_handler)
 logging.getLogger("simulator").setLevel(logging.INFO)
-scene = validate(snakemake.params.scene, f"run {out.name}")
+scene = validate(snakemake.params.scene, f"run {run_label(out)}")
 status = out / "run.json"
 if status.exists():
     st = json.loads(status.read_text())
