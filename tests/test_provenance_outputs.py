@@ -120,5 +120,12 @@ def test_summarise_script_writes_the_scene_and_the_config_hash(tiny_run, tmp_pat
 
 
 def test_every_workflow_script_names_its_config():
-    for f in sorted((ROOT / "workflow/scripts").glob("*.py")):
-        assert "provenance.set_output_context(snakemake.config" in f.read_text(), f.name
+    """Every script a rule runs (``script: "../scripts/NAME.py"``); the command-line tools
+    beside them (migrate_run_paths.py) write no outputs of the pipeline."""
+    import re
+
+    rules = "".join(f.read_text() for f in sorted((ROOT / "workflow/rules").glob("*.smk")))
+    scripts = sorted(set(re.findall(r'"\.\./scripts/(\w+\.py)"', rules)))
+    assert len(scripts) >= 10, scripts
+    for name in scripts:
+        assert "provenance.set_output_context(snakemake.config" in (ROOT / "workflow/scripts" / name).read_text(), name
