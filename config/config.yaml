@@ -1,6 +1,6 @@
 # Pipeline configuration: every run, grid and figure setting of `snakemake all`.
 # config/README.md explains each key. Scene keys follow simulator/scene.py (DEFAULTS).
-scene: paper              # name of this configuration; runs go to results/runs/<scene>/<params>/
+scene: paper              # name of this configuration; runs go to results/runs/<scene>/<key=value>/.../
 seed: 1                   # base seed; replicate r of a grid point uses seed + r
 replicates: 3             # noise replicates per grid point: curves show the seed mean and a band, claims are judged on the mean
 
