@@ -26,6 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from simulator import analysis  # noqa: E402
+from simulator.layout import run_label  # noqa: E402
 
 
 def profile(run_dir: Path) -> dict:
@@ -51,7 +52,7 @@ def profile(run_dir: Path) -> dict:
         return ", ".join(part)
 
     hard = cost["hard"]
-    return {"run": run_dir.name, "cells": int(t["n_cells"].iloc[0]), "steps": int(len(cost)),
+    return {"run": run_label(run_dir), "cells": int(t["n_cells"].iloc[0]), "steps": int(len(cost)),
             "relax_seconds": float(cost["seconds"].sum()), **stats,
             "hard": describe(hard), "ordinary": describe(~hard)}
 
