@@ -155,3 +155,61 @@ def test_benchmarks_are_found_by_the_runs_key_value_path(tmp_path):
     assert got["variant=none/eta=8.0/seed=2"] == bench / "variant=none/eta=8.0/seed=2.tsv"
     assert got["variant~none_eta~8.0_seed~1"].name == "variant~none_eta~8.0_seed~1.tsv"
     assert len(got) == 3   # seed=1 of one run is not taken for seed=1 of another
+
+
+REAL = [dict(variant="fixed-base", kappa_f=0.5, kappa_s=0.1, eta=8.0, mu_b=0.1, lam=0.0, division=0, seed=1),
+        dict(variant="none", kappa_f=0.5, kappa_s=0.1, eta=0.0, mu_b=0.1, lam=0.6666666667, division=1, seed=1)]
+# the same seed: both folders are named seed=1
+
+
+@pytest.fixture(scope="module")
+def real_tree(tmp_path_factory):
+    """One tiny real run (its tables as the simulator writes them, with their metadata) in
+    two key=value folders, a summary and a benchmark beside each as the workflow has them."""
+    import shutil
+
+    from simulator import io
+    from simulator.analysis import run_summary
+    from simulator.run import simulate
+    from simulator.scene import validate
+
+    root = tmp_path_factory.mktemp("real")
+    tiny = {"lattice": {"rings": 3}, "primordium": {"axial": [0, 1]}, "stop": {"area_ratio": 1.03, "area_total": None}}
+    run = simulate(validate(tiny), root / "one", progress=False)
+    io.write_frame(run / "summary.parquet", run_summary(pd.read_parquet(run / "tissue.parquet"),
+                                                         pd.read_parquet(run / "cells.parquet")))
+    folders = []
+    for i, p in enumerate(REAL):
+        rel = "/".join(f"{k}={p[k]}" for k in PARAMS)
+        d = root / "results/runs/paper" / rel
+        shutil.copytree(run, d)
+        bench = root / "results/benchmarks/simulate/paper" / f"{rel}.tsv"
+        bench.parent.mkdir(parents=True, exist_ok=True)
+        bench.write_text(f"s\th:m:s\n{10.5 + i}\t0:00:10\n")
+        folders.append(d)
+    return root, folders
+
+
+def test_readme_examples_read_real_run_tables(real_tree, monkeypatch):
+    root, folders = real_tree
+    ex = run_examples((root, None), monkeypatch)
+    steps = len(pd.read_parquet(folders[0] / "tissue.parquet"))
+    want = {tuple(str(p[k]) for k in PARAMS) for p in REAL}
+    assert {tuple(str(v) for v in r) for r in ex["runs"][PARAMS].itertuples(index=False)} == want
+    assert len(ex["tissue"]) == 2 * steps and ex["tissue"]["eta"].dtype == np.float64
+    assert ex["tissue"]["variant"].tolist() == ["fixed-base"] * steps + ["none"] * steps
+
+
+def test_run_statistics_and_variant_runs_name_each_run_by_its_path(real_tree):
+    from simulator import variants
+    from simulator.plots import RunData
+    from simulator.tables import run_statistics
+
+    root, folders = real_tree
+    labels = ["/".join(f"{k}={p[k]}" for k in PARAMS) for p in REAL]
+    st = run_statistics(folders, root / "results/benchmarks/simulate/paper")
+    assert sorted(st["run"]) == sorted(labels)
+    assert dict(zip(st["run"], st["wall_seconds"])) == {labels[0]: 10.5, labels[1]: 11.5}
+    a = float(RunData(folders[0]).summary["area_total"].iloc[-1])
+    vt = variants.run_table([RunData(f) for f in folders], (a, a))
+    assert list(vt["run"]) == labels   # two runs, not one: both folders are named seed=1
