@@ -16,6 +16,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+PARAMS = ["variant", "kappa_f", "kappa_s", "eta", "mu_b", "lam", "division", "seed"]
+"""The pipeline's run parameters, in the order of the folder levels (workflow/rules/common.smk)."""
 RUN_TABLE = "tissue.parquet"   # every finished run folder holds it
 
 

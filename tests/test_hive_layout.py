@@ -13,10 +13,10 @@ import pytest
 from snakemake.utils import Paramspace
 
 from simulator import layout
+from simulator.layout import PARAMS
 from simulator.tables import benchmark_files
 
 ROOT = Path(__file__).resolve().parents[1]
-PARAMS = ["variant", "kappa_f", "kappa_s", "eta", "mu_b", "lam", "division", "seed"]   # common.smk's
 SECTION = "## Query all runs as one dataset"
 STEPS = 3
 

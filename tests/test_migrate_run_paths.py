@@ -1,12 +1,13 @@
 """workflow/scripts/migrate_run_paths.py: old flat run folders (key~value_...) into the
 Hive-style key=value layout, with their logs and benchmarks; never overwriting a target."""
-import ast
 import importlib.util
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
+from simulator import layout
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "workflow/scripts/migrate_run_paths.py"
@@ -25,14 +26,6 @@ def old_name(v):
 
 def new_path(v):
     return "/".join(f"{k}={v[k]}" for k in migrate.PARAMS)
-
-
-def common_params():
-    """PARAMS as workflow/rules/common.smk defines it."""
-    for node in ast.parse((ROOT / "workflow/rules/common.smk").read_text().split("\nwildcard_constraints")[0]).body:
-        if isinstance(node, ast.Assign) and getattr(node.targets[0], "id", None) == "PARAMS":
-            return ast.literal_eval(node.value)
-    raise AssertionError("no PARAMS in common.smk")
 
 
 @pytest.fixture
@@ -68,7 +61,8 @@ def listing(root):
 
 
 def test_the_script_knows_the_workflows_parameters():
-    assert migrate.PARAMS == common_params()
+    assert migrate.PARAMS == layout.PARAMS   # the script stands alone: its own copy
+    assert "from simulator.layout import PARAMS" in (ROOT / "workflow/rules/common.smk").read_text()
 
 
 def test_old_names_map_to_key_value_paths():

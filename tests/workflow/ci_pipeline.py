@@ -23,7 +23,7 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 from simulator.io import TIMING_COLUMNS  # noqa: E402
-from simulator.layout import find_run_folders  # noqa: E402
+from simulator.layout import PARAMS, find_run_folders  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 REF = ROOT / "tests/data/ci_reference"
@@ -32,7 +32,6 @@ RUNS = ROOT / "results/ci/runs/ci"
 # tolerances allow for a different BLAS/CPU summation order, not for a different result.
 RTOL_TABLE = 1e-6
 RTOL_CLAIMS = 1e-6
-PARAMS = ["variant", "kappa_f", "kappa_s", "eta", "mu_b", "lam", "division", "seed"]   # workflow/rules/common.smk
 
 
 def snakemake(*args) -> float:

@@ -8,8 +8,9 @@ from pathlib import Path
 
 import pytest
 
+from simulator.layout import PARAMS
+
 ROOT = Path(__file__).resolve().parents[2]
-PARAMS = ["variant", "kappa_f", "kappa_s", "eta", "mu_b", "lam", "division", "seed"]   # common.smk's
 HIVE = "/".join(f"{k}=(?P<{k}>[^/_=]+)" for k in PARAMS)
 RUN_FILE = re.compile(rf"(?P<results>.+)/runs/(?P<scene>[^/]+)/{HIVE}/(?P<table>tissue|cells|vertices|faces|summary)"
                       r"\.parquet")

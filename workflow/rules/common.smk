@@ -29,7 +29,7 @@ def merge_dicts(base, over):
     return out
 
 
-PARAMS = ["variant", "kappa_f", "kappa_s", "eta", "mu_b", "lam", "division", "seed"]
+from simulator.layout import PARAMS   # the run parameters, in the order of the folder levels
 SCENE = config["scene"]
 RESULTS = config.get("results", "results")   # every output of this configuration lives under it
 RUNS_DIR = f"{RESULTS}/runs/{SCENE}"

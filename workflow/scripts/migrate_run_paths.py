@@ -27,7 +27,7 @@ import shutil
 import sys
 from pathlib import Path
 
-PARAMS = ["variant", "kappa_f", "kappa_s", "eta", "mu_b", "lam", "division", "seed"]   # common.smk's
+PARAMS = ["variant", "kappa_f", "kappa_s", "eta", "mu_b", "lam", "division", "seed"]   # simulator.layout.PARAMS (this script stands alone)
 LOG_RULES = ("simulate", "summarise")   # the rules whose job logs are named after the run
 OLD_NAME = re.compile("_".join(f"{k}~(?P<{k}>[^_/~=]+)" for k in PARAMS))
 
