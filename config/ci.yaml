@@ -10,7 +10,7 @@ base:
   lattice: {rings: 7}
   primordium: {axial: [-1, 2]}
   stop: {area_total: 393.6, max_steps: 1500}
-  growth: {feedback_exempt: fixed_base}
+  growth: {feedback_exempt: none}
   output: {vertices_every: 1}    # every step: the default Heun dt = 8 takes ~30-60 steps
 defaults: {kappa_f: 0.5, kappa_s: 0.1, eta: 0.0, mu_b: 0.1, lam: 0.0, division: false}
 grids:
@@ -32,10 +32,10 @@ figures:
   snapshot_areas: [333.0, 363.0, 393.0]
   feedback_eta: 8.0
 variants:
-  default: fixed-base
+  default: none
   study:
-    fixed-base: {}
-    none: {growth: {feedback_exempt: none}}
+    none: {}
+    fixed-base: {growth: {feedback_exempt: fixed_base}}
   replicates: 1
   stop: {max_time: 700.0, max_steps: 600}
   grids:

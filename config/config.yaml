@@ -8,7 +8,7 @@ base:                     # scene keys shared by every run (merged onto the simu
   lattice: {rings: 10}
   primordium: {axial: [-3, 4]}
   stop: {area_total: 850.0, max_steps: 1500}
-  growth: {dt: 4.0, feedback_exempt: fixed_base}   # Heun dt 4: at L = 10 dt = 8 is 2.5 % off in h; exemption: see variants
+  growth: {dt: 4.0, feedback_exempt: none}   # Heun dt 4: at L = 10 dt = 8 is 2.5 % off in h; feedback in every cell: see variants
   output: {vertices_every: 1}    # every step: Heun dt = 4 takes ~40-80 steps
 
 defaults:                 # values of the swept parameters where a grid does not set them
@@ -51,16 +51,17 @@ figures:
   feedback_eta: 8.0       # the "with feedback" case of the paired panels
 
 variants:                 # `snakemake variants` (part of `all`): the model choices the paper leaves open
-  default: fixed-base     # the variant of `base` above, whose runs make the paper figures (see README, "Variants")
+  default: none           # the variant of `base` above, whose runs make the paper figures: most claims hold under it (README, "Variants")
   study:                  # name (no '_') -> scene keys laid over `base`
-    fixed-base: {}                                          # feedback off in the cells touching the fixed base (authors' engine switch)
-    none: {growth: {feedback_exempt: none}}                 # feedback in every cell (the authors' public driver)
+    none: {}                                                # feedback in every cell (the paper's equation; the authors' public driver)
+    fixed-base: {growth: {feedback_exempt: fixed_base}}     # feedback off in the cells touching the fixed base (authors' engine switch)
     fixed-base-2: {growth: {feedback_exempt: fixed_base_2}} # two rings of cells exempt
     authors-law: {growth: {driver: strain, stress: authors}} # dM0/dt = k (M - M0)/tr M0, sigma = mu A (M - M0)/tr M0 (their code)
     material-frame: {mechanics: {rest_frame: material}}     # M0 carried with the cell instead of coaxial with M
     authors-noise: {growth: {noise_model: authors}}         # k_c ~ U(max(0, k - 0.25), k + 0.25) per cell and step
+    meristem-exempt: {growth: {feedback_exempt: meristem}}  # diagnostic, not a reading of the paper: feedback only in primordium and boundary
   replicates: 1           # seeds per variant point (the default's seed spread is in results/claims.csv)
-  paper_grids: [fixed-base, none]   # the two exemption variants, whose verdict counts are closest, on the paper's own grids and seeds (fixed-base's are the paper runs)
+  paper_grids: [none, fixed-base]   # the two exemption variants, whose verdict counts are closest, on the paper's own grids and seeds (none's are the paper runs)
   stop: {max_time: 700.0, max_steps: 600}   # arrested variants end here (eta 0 needs growth time ~115, the slowest default ~180)
   grids:                  # the points every claim needs, coarser than `grids`
     rg_sweep: {kappa_s: 0.05, kappa_f: [0.05, 0.1, 0.15, 0.25, 0.5, 0.75, 0.95]}

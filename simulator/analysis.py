@@ -166,3 +166,42 @@ def cost_statistics(tissue: pd.DataFrame) -> dict:
             "evaluations_max": float(c["evaluations"].max()), "hard_steps": int(c["hard"].sum()),
             "hard_time_share": float(c.loc[c["hard"], "seconds"].sum() / total) if total > 0 else np.nan,
             "top10_time_share": top / total if total > 0 else np.nan}
+
+
+def height_at_equal_area(area_primordium, height, ref_area, ref_height) -> tuple[np.ndarray, np.ndarray]:
+    """The height a run would have without feedback at the same primordial area, and its
+    excess over it.
+
+    The reference is the eta = 0 growth-ratio sweep read at the same A_T: its points
+    (A_p, h) trace how much height a primordium of a given area makes by faster growth
+    alone. A feedback run of primordial area A_p and height h is compared with that curve
+    at A_p: an excess of zero means the feedback raised h only by raising A_p (an effective
+    growth-rate increase); a positive excess is height that no growth ratio gives at that
+    area (the paper's "different mechanism").
+
+    Parameters
+    ----------
+    area_primordium, height : array_like
+        A_p and h of the runs to compare (same A_T as the reference).
+    ref_area, ref_height : array_like
+        The reference curve's points, in any order; A_p must rise strictly with h along it.
+
+    Returns
+    -------
+    reference_height : ndarray
+        The reference curve's h at each A_p (linear interpolation; NaN outside its range).
+    excess : ndarray
+        ``height / reference_height - 1``.
+    """
+    a = np.asarray(ref_area, float)
+    h = np.asarray(ref_height, float)
+    ok = np.isfinite(a) & np.isfinite(h)
+    a, h = a[ok], h[ok]
+    order = np.argsort(a)
+    a, h = a[order], h[order]
+    if len(a) < 2 or np.any(np.diff(a) <= 0):
+        raise ValueError("height_at_equal_area: the reference needs at least two points with distinct, "
+                         "rising primordial areas")
+    x = np.asarray(area_primordium, float)
+    ref = np.interp(x, a, h, left=np.nan, right=np.nan)
+    return ref, np.asarray(height, float) / ref - 1.0

@@ -326,6 +326,10 @@ COLUMNS: tuple[Column, ...] = (
     _c("area_to", AREA, "last A_T of the averaged range", "figures"),
     _c("patch", TEXT, "the cell's patch: primordium, control or other", "figures"),
     _c("marker", TEXT, "the marker drawn on the cell: top, control_centre or empty", "figures"),
+    _c("reference_height", LENGTH, "height of the eta = 0 growth-ratio sweep at the row's primordial area "
+       "(heightAtEqualArea; NaN outside the sweep)", "figures"),
+    _c("height_excess", DIMENSIONLESS, "height / reference_height - 1: height beyond what faster growth alone "
+       "gives at the same primordial area", "figures"),
     _c("rim", BOOLEAN, "the cell touches the fixed rim (its curvature and stiffness are rim artefacts)",
        "figures"),
     _c("K_boundary_off_rim", PER_AREA, "mean Gaussian curvature of the boundary cells off the fixed rim",
@@ -487,7 +491,7 @@ COLUMNS: tuple[Column, ...] = (
     _c("value_min", AS_QUANTITY, "smallest value of the binding test over the seeds", "claims"),
     _c("value_max", AS_QUANTITY, "largest value of the binding test over the seeds", "claims"),
     _c("seeds_passing", COUNT, "number of seeds on which the claim holds", "claims"),
-    _c("variant", TEXT, "the model variant (config variants.study)", "claims_matrix"),
+    _c("variant", TEXT, "the model variant (config variants.study)", "claims_matrix", "figures"),
     _c("runs", COUNT, "number of runs of the variant", "claims_matrix"),
     _c("runs_not_complete", COUNT, "number of the variant's runs that did not complete", "claims_matrix"),
     # --------------------------------------------------------------------- measure: lengths in the mesh's unit

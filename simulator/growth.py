@@ -17,7 +17,9 @@ Two choices the paper leaves open are selectable:
 * ``feedback_exempt``: ``"none"`` applies the feedback to every cell (the authors' public
   driver), ``"fixed_base"`` exempts the cells that touch a fixed base vertex (the authors'
   engine switch, overridden in their driver): those cells grow by the plain Lockhart law.
-  ``"fixed_base_2"`` also exempts the next ring of cells.
+  ``"fixed_base_2"`` also exempts the next ring of cells. ``"meristem"`` is a diagnostic, not
+  a reading of the paper (whose feedback acts in every cell): only the primordium and its
+  boundary feel the feedback, so the meristem cannot lock (README, "Variants").
 * ``noise_model``: ``"paper"`` draws ``kappa (1 + gamma)`` (the supplement), ``"authors"``
   draws ``U(max(0, kappa - w), kappa + w)`` with ``w = 0.25`` at dt = 1, as their driver does.
 """
@@ -40,11 +42,12 @@ class GrowthLaw:
     noise_model: str = "paper"
 
 
-EXEMPT_RINGS = {"none": 0, "fixed_base": 1, "fixed_base_2": 2}
+EXEMPT_RINGS = {"none": 0, "fixed_base": 1, "fixed_base_2": 2, "meristem": 1}
+EXEMPT_MODES = sorted(EXEMPT_RINGS)
 AUTHORS_NOISE_WIDTH = 0.25   # half-width of the authors' driver's uniform rate draw at dt = 1
 
 
-def feedback_exempt_cells(topo, fixed: np.ndarray, mode: str) -> np.ndarray:
+def feedback_exempt_cells(topo, fixed: np.ndarray, mode: str, region: np.ndarray | None = None) -> np.ndarray:
     """Cells exempt from the stress feedback (boolean, per cell).
 
     Parameters
@@ -53,18 +56,27 @@ def feedback_exempt_cells(topo, fixed: np.ndarray, mode: str) -> np.ndarray:
         Cell polygons (``fan_cell``, ``fan_a`` are used).
     fixed : ndarray of bool (n_vertices,)
         The fixed base vertices.
-    mode : {"none", "fixed_base", "fixed_base_2"}
+    mode : {"none", "fixed_base", "fixed_base_2", "meristem"}
         ``fixed_base``: cells with a fixed vertex; ``fixed_base_2``: those and every cell that
-        shares a vertex with one of them.
+        shares a vertex with one of them; ``meristem``: the fixed-base cells and every
+        meristem cell (needs ``region``).
+    region : ndarray of int (n_cells,), optional
+        Region codes (``simulator.tissue``); required by ``mode="meristem"``.
     """
     if mode not in EXEMPT_RINGS:
-        raise ValueError(f"growth.feedback_exempt must be one of {sorted(EXEMPT_RINGS)}; got {mode!r}")
+        raise ValueError(f"growth.feedback_exempt must be one of {EXEMPT_MODES}; got {mode!r}")
+    if mode == "meristem" and region is None:
+        raise ValueError("growth.feedback_exempt 'meristem' needs the cells' regions")
     exempt = np.zeros(topo.n_cells, dtype=bool)
     touched = np.asarray(fixed, dtype=bool).copy()
     for _ in range(EXEMPT_RINGS[mode]):   # rings, not cells: at most two passes
         exempt[topo.fan_cell[touched[topo.fan_a]]] = True
         touched = np.zeros_like(touched)
         touched[topo.fan_a[exempt[topo.fan_cell]]] = True
+    if mode == "meristem":
+        from .tissue import MERISTEM
+
+        exempt |= np.asarray(region) == MERISTEM
     return exempt
 
 

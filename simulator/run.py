@@ -589,7 +589,7 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         terms = model.energy.evaluate(tissue.vertices, tissue.topology, rest, grad=False)
         M0 = measure.current_rest_tensor(tissue, geo, model.rest_frame, rest)
         draw = noise_draw(tissue.n_cells, model.law.noise, rng)
-        exempt = feedback_exempt_cells(tissue.topology, tissue.fixed, model.law.feedback_exempt)
+        exempt = feedback_exempt_cells(tissue.topology, tissue.fixed, model.law.feedback_exempt, tissue.region)
         A_T = float(geo.area.sum())
         done = ((target is not None and A_T >= target) or tissue.step >= stop["max_steps"]
                 or (stop["max_time"] is not None and tissue.time >= stop["max_time"]))

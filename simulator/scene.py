@@ -28,7 +28,7 @@ DEFAULTS: dict[str, Any] = {
                   "rest_frame": "coaxial", "barrier_min": 0.1, "barrier_stiffness": 0.01},
     "growth": {"kappa_s": 0.1, "kappa_f": 0.5, "eta": 8.0, "noise": 0.1, "dt": 8.0,
                "driver": "deformation", "stress": "paper", "integrator": "heun", "max_error": 0.02,
-               "feedback_exempt": "fixed_base", "noise_model": "paper"},
+               "feedback_exempt": "none", "noise_model": "paper"},
     "division": {"enabled": False, "area_factor": 2.0},
     "relax": {"method": "lbfgs", "gtol": 1e-5, "max_evaluations": 20000, "max_seconds": 120.0,
               "vector_storage": 10, "restarts": 3, "xtol_abs": 1e-5, "initial_step": 1e-3},
@@ -82,7 +82,7 @@ SCHEMA = _obj({
         "stress": {"enum": ["authors", "paper"]},
         "integrator": {"enum": ["euler", "heun"]},
         "max_error": {"type": ["number", "null"], "exclusiveMinimum": 0, "maximum": 1},
-        "feedback_exempt": {"enum": ["none", "fixed_base", "fixed_base_2"]},
+        "feedback_exempt": {"enum": ["none", "fixed_base", "fixed_base_2", "meristem"]},
         "noise_model": {"enum": ["paper", "authors"]},
     }),
     "division": _obj({

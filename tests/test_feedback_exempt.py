@@ -30,6 +30,20 @@ def test_exempt_cells_are_the_outer_rings(L):
         feedback_exempt_cells(tissue.topology, tissue.fixed, "base")
 
 
+def test_meristem_mode_leaves_the_feedback_to_primordium_and_boundary():
+    from simulator.tissue import BOUNDARY, MERISTEM, PRIMORDIUM
+
+    tissue, axial = build_dome(10, (-3, 4))
+    region = tissue.region
+    ex = feedback_exempt_cells(tissue.topology, tissue.fixed, "meristem", region)
+    base = feedback_exempt_cells(tissue.topology, tissue.fixed, "fixed_base")
+    np.testing.assert_array_equal(ex, base | (region == MERISTEM))
+    assert not ex[(region == PRIMORDIUM) | (region == BOUNDARY)].any()
+    assert (region == PRIMORDIUM).sum() == 7 and not ex[region == PRIMORDIUM].any()
+    with pytest.raises(ValueError, match="regions"):
+        feedback_exempt_cells(tissue.topology, tissue.fixed, "meristem")
+
+
 def _anisotropic_cells(n, rng):
     """Tangent (z = 0) shape and rest tensors of n cells, M stretched along a random axis."""
     th = rng.uniform(0, np.pi, n)
@@ -109,7 +123,7 @@ def test_authors_rate_noise_bounds_and_mean():
 def test_scene_keys_validated_and_passed_to_the_law():
     m = model_from_scene(validate({"growth": {"feedback_exempt": "none", "noise_model": "authors"}}))
     assert m.law.feedback_exempt == "none" and m.law.noise_model == "authors"
-    assert model_from_scene(validate({})).law.feedback_exempt == "fixed_base"
+    assert model_from_scene(validate({})).law.feedback_exempt == "none"
     with pytest.raises(SceneError, match=r"growth.feedback_exempt.*one of"):
         validate({"growth": {"feedback_exempt": "base"}})
     with pytest.raises(SceneError, match=r"growth.noise_model"):

@@ -37,6 +37,10 @@ class RunData:
         return float(self.scene["growth"]["eta"])
 
     @property
+    def seed(self) -> int:
+        return int(self.scene["seed"])
+
+    @property
     def rates(self) -> tuple[float, float]:
         g = self.scene["growth"]
         return float(g["kappa_f"]), float(g["kappa_s"])

@@ -48,9 +48,10 @@ def test_bad_config_is_refused_before_any_job(tmp_path):
     ("seed: 1\n", "seed: 9223372036854775808\n", "seed"),
     ("area_start: 308.5", "area_start: 400.0", "area_start"),
     ("scene: ci\n", "scene: '..'\n", ".."),
-    ("growth: {feedback_exempt: fixed_base}", "growth: {feedback_exempt: fixed_base, eta: 2.0}", "base.growth.eta"),
+    ("growth: {feedback_exempt: none}", "growth: {feedback_exempt: none, eta: 2.0}", "base.growth.eta"),
     ("seed: 1\nreplicates", "seed: 1\nreplicates", None),   # the unchanged config passes
-    ("none: {growth: {feedback_exempt: none}}", "none: {growth: {feedback_exempt: nothing}}", "feedback_exempt"),
+    ("fixed-base: {growth: {feedback_exempt: fixed_base}}", "fixed-base: {growth: {feedback_exempt: nothing}}",
+     "feedback_exempt"),
     ("replicates: 1\n", "replicates: 1\nseed: 2\n", "duplicate key 'seed'"),   # issue 11 class 3, config side
 ])
 def test_values_that_would_fail_in_a_job_are_refused_by_a_dry_run(tmp_path, old, new, names):

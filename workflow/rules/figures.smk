@@ -96,6 +96,27 @@ rule fig_feedbackGrowthVariants:
         "../scripts/figure.py"
 
 
+rule fig_heightAtEqualArea:
+    """Ours: the height feedback makes beyond what the same primordial area makes without it."""
+    input:
+        **{f"rg_{v}": variant_files(v, "rg_sweep", "summary.parquet") for v in VARIANTS},
+        **{f"eta_{v}": variant_files(v, "eta_rg4.8", "summary.parquet") for v in VARIANTS},
+    output:
+        pdf=RESULTS + "/figures/heightAtEqualArea.pdf",
+        png=report(RESULTS + "/figures/heightAtEqualArea.png", caption="../report/fig_heightAtEqualArea.rst",
+                   category="Variants"),
+        data=report(RESULTS + "/figures/heightAtEqualArea.data.csv",
+                    caption="../report/fig_heightAtEqualArea.rst", category="Data", subcategory="Figure data"),
+    params:
+        label="heightAtEqualArea",
+        settings=figure_params(),
+    log:
+        "logs/figures/heightAtEqualArea.log",
+    localrule: True
+    script:
+        "../scripts/figure.py"
+
+
 rule claims:
     input:
         eta=set_files("eta_rg4.8", "summary.parquet"),

@@ -68,3 +68,4 @@ rule variants:
         rules.variants_matrix.output,
         RESULTS + "/figures/lockedFraction.png",
         RESULTS + "/figures/feedbackGrowthVariants.png",
+        RESULTS + "/figures/heightAtEqualArea.png",
