@@ -56,11 +56,14 @@ variants:                 # `snakemake variants` (part of `all`): the model choi
     none: {}                                                # feedback in every cell (the paper's equation; the authors' public driver)
     fixed-base: {growth: {feedback_exempt: fixed_base}}     # feedback off in the cells touching the fixed base (authors' engine switch)
     fixed-base-2: {growth: {feedback_exempt: fixed_base_2}} # two rings of cells exempt
-    authors-law: {growth: {driver: strain, stress: authors}} # dM0/dt = k (M - M0)/tr M0, sigma = mu A (M - M0)/tr M0 (their code)
-    material-frame: {mechanics: {rest_frame: material}}     # M0 carried with the cell instead of coaxial with M
-    authors-noise: {growth: {noise_model: authors}}         # k_c ~ U(max(0, k - 0.25), k + 0.25) per cell and step
+    # the three below were studied on top of the fixed-base exemption (the default when they ran);
+    # drop their feedback_exempt key to study them on top of the default instead
+    authors-law: {growth: {feedback_exempt: fixed_base, driver: strain, stress: authors}} # dM0/dt = k (M - M0)/tr M0, sigma = mu A (M - M0)/tr M0 (their code)
+    material-frame: {growth: {feedback_exempt: fixed_base}, mechanics: {rest_frame: material}}   # M0 carried with the cell instead of coaxial with M
+    authors-noise: {growth: {feedback_exempt: fixed_base, noise_model: authors}}   # k_c ~ U(max(0, k - 0.25), k + 0.25) per cell and step
     meristem-exempt: {growth: {feedback_exempt: meristem}}  # diagnostic, not a reading of the paper: feedback only in primordium and boundary
   replicates: 1           # seeds per variant point (the default's seed spread is in results/claims.csv)
+  diagnostic: [meristem-exempt]   # isolates the meristem's locking; the paper's feedback acts in every cell, so never a default
   paper_grids: [none, fixed-base]   # the two exemption variants, whose verdict counts are closest, on the paper's own grids and seeds (none's are the paper runs)
   stop: {max_time: 700.0, max_steps: 600}   # arrested variants end here (eta 0 needs growth time ~115, the slowest default ~180)
   grids:                  # the points every claim needs, coarser than `grids`

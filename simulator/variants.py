@@ -59,12 +59,26 @@ def claims_matrix(claims: dict[str, pd.DataFrame], runs: dict[str, pd.DataFrame]
     return pd.concat(out, ignore_index=True)
 
 
-def matrix_markdown(m: pd.DataFrame, default: str) -> str:
-    """Claims x variants as a Markdown table: verdict and binding number per cell."""
+def _label(v: str, default: str, diagnostic=(), paper_grids=()) -> str:
+    tags = [t for t, on in (("default", v == default), ("diagnostic", v in diagnostic),
+                            ("paper grids", v in paper_grids)) if on]
+    return v + (f" ({', '.join(tags)})" if tags else "")
+
+
+def matrix_markdown(m: pd.DataFrame, default: str, diagnostic=(), paper_grids=()) -> str:
+    """Claims x variants as a Markdown table: verdict and binding number per cell.
+
+    ``diagnostic`` variants are experiments that isolate a mechanism, not readings of the
+    paper (config ``variants.diagnostic``); ``paper_grids`` variants ran the paper's own
+    grids and seeds, the others the coarser ``variants.grids``.
+    """
     variants = list(dict.fromkeys(m["variant"]))
+    heads = [_label(v, default, diagnostic, paper_grids) for v in variants]
     lines = [f"# Claims under each model variant (default: {default})", "",
-             "Each cell: holds / fails, the binding number and its threshold.", "",
-             "| claim | " + " | ".join(variants) + " |", "|---|" + "---|" * len(variants)]
+             "Each cell: holds / fails, the binding number and its threshold. Columns marked "
+             "'paper grids' ran the paper's grids and seeds, the others `variants.grids`; a "
+             "'diagnostic' variant isolates a mechanism and is not a reading of the paper.", "",
+             "| claim | " + " | ".join(heads) + " |", "|---|" + "---|" * len(variants)]
     for claim, g in m.groupby("claim", sort=True):
         g = g.set_index("variant")
         cells = []
@@ -81,7 +95,7 @@ def matrix_markdown(m: pd.DataFrame, default: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def render_matrix(m: pd.DataFrame, png: str, default: str) -> None:
+def render_matrix(m: pd.DataFrame, png: str, default: str, diagnostic=()) -> None:
     """Heat map: claims (rows) x variants (columns), coloured by the signed margin relative
     to the threshold (blue holds, red fails), the verdict written in each cell."""
     import matplotlib
@@ -104,7 +118,8 @@ def render_matrix(m: pd.DataFrame, png: str, default: str) -> None:
         for j in range(len(variants)):
             ax.text(j, i, "holds" if ok[i, j] else "fails", ha="center", va="center", fontsize=6,
                     color="k" if abs(rel[i, j]) < 0.6 else "w")
-    ax.set_xticks(range(len(variants)), [v + ("\n(default)" if v == default else "") for v in variants], fontsize=7)
+    ax.set_xticks(range(len(variants)), [v + ("\n(default)" if v == default else "\n(diagnostic)" if v in diagnostic else "")
+                                         for v in variants], fontsize=7)
     ax.set_yticks(range(len(claims)), [f"claim {c}" for c in claims], fontsize=7)
     tot = ok.sum(axis=0)
     ax.set_title("claims by model variant: " + ", ".join(f"{v} {t}/{len(claims)}" for v, t in zip(variants, tot)),

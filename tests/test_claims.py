@@ -197,7 +197,10 @@ def test_matrix_and_heat_map(tmp_path):
     assert tot["a"] == tot["b"] + 1
     md = matrix_markdown(m, "a")
     assert f"**{tot['a']} / 17**" in md and f"**{tot['b']} / 17**" in md and "1 of 2" in md
-    render_matrix(m, str(tmp_path / "m.png"), "a")
+    assert "| claim | a (default) | b |" in md
+    md = matrix_markdown(m, "a", diagnostic=["b"], paper_grids=["a"])
+    assert "| claim | a (default, paper grids) | b (diagnostic) |" in md
+    render_matrix(m, str(tmp_path / "m.png"), "a", diagnostic=["b"])
     assert (tmp_path / "m.png").stat().st_size > 1000
 
 

@@ -149,10 +149,14 @@ def _check_config():
     if DEFAULT_VARIANT not in VARIANTS:
         raise ValueError(f"config: variants.default {DEFAULT_VARIANT!r} is not one of variants.study "
                          f"{sorted(VARIANTS)}")
-    unknown = sorted(set(PAPER_GRID_VARIANTS) - set(VARIANTS))
-    if unknown:
-        raise ValueError(f"config: variants.paper_grids names {unknown}, which are not in variants.study "
-                         f"{sorted(VARIANTS)}")
+    for key in ("paper_grids", "diagnostic"):
+        unknown = sorted(set(config["variants"].get(key, [])) - set(VARIANTS))
+        if unknown:
+            raise ValueError(f"config: variants.{key} names {unknown}, which are not in variants.study "
+                             f"{sorted(VARIANTS)}")
+    if DEFAULT_VARIANT in config["variants"].get("diagnostic", []):
+        raise ValueError(f"config: variants.default {DEFAULT_VARIANT!r} is listed in variants.diagnostic; "
+                         "a diagnostic variant cannot be the default")
     if VARIANTS[DEFAULT_VARIANT]:
         raise ValueError(f"config: variants.study.{DEFAULT_VARIANT} (the default) must be empty: the default "
                          "variant is `base` itself")

@@ -56,6 +56,8 @@ rule variants_matrix:
     params:
         variants=list(VARIANTS),
         default=DEFAULT_VARIANT,
+        diagnostic=config["variants"].get("diagnostic", []),
+        paper_grids=PAPER_GRID_VARIANTS,
     log:
         "logs/variants/matrix.log",
     localrule: True

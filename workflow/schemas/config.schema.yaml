@@ -90,6 +90,8 @@ properties:
         additionalProperties: {type: object}
       replicates: {type: integer, minimum: 1, maximum: 100}
       replicates_of: {type: object, additionalProperties: {type: integer, minimum: 1, maximum: 100}}
+      diagnostic: {type: array, items: {type: string}, uniqueItems: true,
+                   description: "variants that isolate a mechanism, not readings of the paper (marked in the claims matrix)"}
       paper_grids: {type: array, items: {type: string}, uniqueItems: true,
                     description: "variants run on `grids` with `replicates` seeds (a like-for-like comparison with the default)"}
       stop: {type: object}

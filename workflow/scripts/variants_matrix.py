@@ -12,5 +12,6 @@ claims = {v: pd.read_csv(f) for v, f in zip(snakemake.params.variants, snakemake
 runs = {v: pd.read_csv(f) for v, f in zip(snakemake.params.variants, snakemake.input.runs)}
 m = claims_matrix(claims, runs)
 io.write_csv(snakemake.output.csv, m)
-io.write_text(snakemake.output.md, matrix_markdown(m, snakemake.params.default))
-render_matrix(m, snakemake.output.png, snakemake.params.default)
+io.write_text(snakemake.output.md, matrix_markdown(m, snakemake.params.default, snakemake.params.diagnostic,
+                                                  snakemake.params.paper_grids))
+render_matrix(m, snakemake.output.png, snakemake.params.default, snakemake.params.diagnostic)
