@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import sys
 import time
 from dataclasses import dataclass
@@ -277,12 +278,49 @@ def _heun(model: Model, tissue: Tissue, geo, M0, g1, kappa, dt, guess=None, exem
 
 _LOG = logging.getLogger("simulator.run")
 MAX_HALVINGS = 64   # a Heun step is rejected at most down to growth.dt / MAX_HALVINGS
+DT_GRID = 8         # the controller's steps lie on growth.dt * 2**(-j / DT_GRID), j = 0, 1, ...
+# 2**(-k/8), k = 0..7, as exact binary literals (the correctly rounded values), so that the grid
+# is the same on every machine whatever its libm's pow: grid(j) = ldexp(dt_max * _ROOTS[j % 8], -(j // 8))
+_ROOTS = tuple(float.fromhex(h) for h in (
+    "0x1.0000000000000p+0", "0x1.d5818dcfba487p-1", "0x1.ae89f995ad3adp-1", "0x1.8ace5422aa0dbp-1",
+    "0x1.6a09e667f3bcdp-1", "0x1.4bfdad5362a27p-1", "0x1.306fe0a31b715p-1", "0x1.172b83c7d517bp-1"))
+
+
+def dt_grid(dt_max: float, j: int) -> float:
+    """The j-th point of the controller's step grid, ``dt_max * 2**(-j/8)`` (j >= 0)."""
+    return math.ldexp(dt_max * _ROOTS[j % DT_GRID], -(j // DT_GRID))
+
+
+def quantise_dt(dt: float, dt_max: float, floor: float | None = None) -> float:
+    """Round a proposed step DOWN onto the grid ``dt_max * 2**(-j/8)`` (j >= 0 integer), after
+    clipping it to ``[floor, dt_max]`` (``floor`` defaults to ``dt_max / MAX_HALVINGS``, itself
+    the grid point j = 48).
+
+    Why: the controller's proposal is a smooth function of Heun's error estimate, so without a
+    grid a last-bit change of the estimate (another summation order, BLAS kernel or thread
+    count) changes every later dt, and the change grows along the run. On the grid, a round-off
+    change of the proposal moves dt only when the proposal lies within that round-off of a grid
+    point (relative spacing 2**(1/8) - 1 = 9 %). Idempotent: a grid point maps to itself.
+    """
+    floor = dt_max / MAX_HALVINGS if floor is None else floor
+    dt = min(dt_max, max(floor, float(dt)))
+    j = max(0, int(math.floor(DT_GRID * math.log2(dt_max / dt))))
+    # log2 may be off by an ulp: settle j exactly on the grid values themselves
+    while dt_grid(dt_max, j) > dt:
+        j += 1
+    while j > 0 and dt_grid(dt_max, j - 1) <= dt:
+        j -= 1
+    return dt_grid(dt_max, j)
 
 
 def _step_size(model: Model, stepper: dict, A_T: float, target: float | None) -> float:
     """The step to try: the controller's proposal, shortened to land on the area target.
 
-    Euler keeps ``growth.dt`` (the authors' variant: one update per step).
+    Euler keeps ``growth.dt`` (the authors' variant: one update per step). The proposal lies
+    on the controller's grid (:func:`quantise_dt`); the shortened landing step does not: it is
+    a smooth function of A_T and the area rate, so round-off moves it by round-off, where a
+    grid would turn a flip into a 9 % change of the last step or a step that falls short of
+    the target (one more step).
     """
     if model.integrator != "heun":
         return model.dt
@@ -296,11 +334,16 @@ def _step_size(model: Model, stepper: dict, A_T: float, target: float | None) ->
 
 def _next_step(model: Model, stepper: dict, dt: float, error: float, A_T: float) -> dict:
     """Controller of the Heun step (second order: dt ~ sqrt(max_error / error)), at most
-    ``growth.dt``; the area growth rate of the step just taken, for landing on the target."""
+    ``growth.dt``; the area growth rate of the step just taken, for landing on the target.
+
+    The proposal is clipped to ``[growth.dt / 64, growth.dt]`` and rounded down onto the grid
+    ``growth.dt * 2**(-j/8)`` (:func:`quantise_dt`), so that a round-off change of the error
+    estimate does not change the step sequence (only a proposal within round-off of a grid
+    point can flip, by one grid step)."""
     proposal = model.dt
     if model.integrator == "heun" and model.max_error is not None and error > 0 and np.isfinite(error):
         # never below the rejection floor: a stiff state must not shrink the step without end
-        proposal = max(model.dt / MAX_HALVINGS, min(model.dt, dt * min(2.0, 0.9 * np.sqrt(model.max_error / error))))
+        proposal = quantise_dt(dt * min(2.0, 0.9 * np.sqrt(model.max_error / error)), model.dt)
     rate = None if stepper["area"] is None else (A_T - stepper["area"]) / stepper["last_dt"]
     return {"dt": float(proposal), "area": A_T, "rate": stepper.get("rate") if rate is None else float(rate),
             "last_dt": dt}

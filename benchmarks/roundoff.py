@@ -1,0 +1,185 @@
+"""Amplification of round-off along a run, with and without the controller's dt grid.
+
+Runs CI-size scenes (the base scene of config/ci.yaml: L = 7, A_T 308 -> 393.6, noise 0.1,
+seed 1) once as they are and once with a relative round-off-size perturbation, each with the
+quantised controller (the code as it is: dt on growth.dt * 2**(-j/8)) and with the continuous
+controller it replaced (monkeypatched: the proposal clipped but not rounded). Perturbations:
+
+- ``error``: Heun's error estimate x (1 + eps), what a reordered sum in it does;
+- ``vertices``: the initial (unrelaxed) free vertices x (1 + eps r), r = +-1 fixed at random,
+  what a different BLAS kernel or thread count does to the first relaxation.
+
+For each pair it prints whether the dt sequences are identical, the largest relative change
+of dt, of the error estimate (at matched steps), of h on the figures' A_T grid, of A_T(t), of
+the final h and of the fitted kappa*_f and r_g (Table S2's numbers), and each change divided
+by eps (the amplification factor). It also prints the margins that decide whether a
+perturbation can change the step sequence: the smallest relative distance of a controller
+proposal to the grid point below or above it (a flip needs a perturbation of the proposal
+larger than that), and the smallest |error / max_error - 1| (the accept/reject decision).
+Closing line: the worst relative change of Table S2 / h numbers under the quantised
+controller, from which tests/workflow/ci_pipeline.py takes its tolerances.
+
+    python benchmarks/roundoff.py [--jobs 2] [--eps 1e-14] [--quick]
+
+About 4 min on 2 cores (--quick: one scene, ~1.5 min).
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+BASE = {"lattice": {"rings": 7}, "primordium": {"axial": [-1, 2]},
+        "stop": {"area_total": 393.6, "max_steps": 1500},
+        "growth": {"feedback_exempt": "fixed_base", "kappa_f": 0.5, "kappa_s": 0.1, "eta": 0.0},
+        "mechanics": {"mu_b": 0.1, "lam": 0.0}, "output": {"vertices_every": 1000}, "seed": 1}
+# CI grid points (config/ci.yaml) where the controller acts (dt falls below growth.dt = 8) and one
+# where it sits at dt_max; max_error 0.005 makes the controller act on every step of the r_g 4.8 run
+SCENES = {
+    "rg9.6_eta8": {"growth": {"kappa_f": 1.0, "kappa_s": 0.1, "eta": 8.0}},
+    "rg4.8_eta8_tol0.005": {"growth": {"kappa_f": 0.5, "kappa_s": 0.1, "eta": 8.0, "max_error": 0.005}},
+    "rg9.4_eta8": {"growth": {"kappa_f": 0.5, "kappa_s": 0.05, "eta": 8.0}},
+}
+AREA_GRID = np.linspace(308.5, 393.0, 21)   # config/ci.yaml figures: area_start, area_stop, area_points
+
+
+def merge(a, b):
+    out = copy.deepcopy(a)
+    for k, v in b.items():
+        out[k] = merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def one(case):
+    """One run in a child process; returns its step table and the controller's margins
+    (a proposal exactly on a grid point, e.g. twice a grid step, is not a margin: the same
+    product on every machine)."""
+    import pandas as pd
+
+    from simulator import analysis, run, scene
+
+    name, kind, eps, mode = case
+    d = merge(BASE, SCENES[name])
+    margins = {"grid": [], "accept": []}
+    quantise = run.quantise_dt
+
+    def recorded(dt, dt_max, floor=None):
+        q = quantise(dt, dt_max, floor) if mode == "quantised" else \
+            min(dt_max, max(dt_max / run.MAX_HALVINGS if floor is None else floor, float(dt)))
+        if mode == "quantised" and dt_max / run.MAX_HALVINGS < dt < dt_max and dt != q:
+            # relative distance of the proposal to the grid points below (q) and above
+            margins["grid"].append(min(dt / q - 1, q * 2 ** (1 / run.DT_GRID) / dt - 1))
+        return q
+
+    run.quantise_dt = recorded
+    heun = run._heun
+    max_error = d["growth"].get("max_error", 0.02)
+
+    def perturbed_heun(*a, **k):
+        new_rest, (error, cell), res, X = heun(*a, **k)
+        if kind == "error":
+            error = error * (1 + eps)
+        margins["accept"].append(abs(error / max_error - 1))
+        return new_rest, (error, cell), res, X
+
+    run._heun = perturbed_heun
+    if kind == "vertices":
+        initial = run.initial_tissue
+
+        def perturbed_initial(sc):
+            t = initial(sc)
+            sign = np.random.default_rng(12345).choice([-1.0, 1.0], size=t.vertices.shape)
+            X = t.vertices.copy()
+            free = ~t.fixed
+            X[free] *= 1 + eps * sign[free]
+            return t.with_(vertices=X)
+
+        run.initial_tissue = perturbed_initial
+    out = Path(tempfile.mkdtemp()) / "run"
+    t0 = time.perf_counter()
+    try:
+        run.simulate(scene.validate(d), out, progress=False)
+    finally:   # a pool worker runs several cases: undo the patches
+        run.quantise_dt, run._heun = quantise, heun
+        if kind == "vertices":
+            run.initial_tissue = initial
+    T, C = pd.read_parquet(out / "tissue.parquet"), pd.read_parquet(out / "cells.parquet")
+    s = analysis.run_summary(T, C)
+    fit = analysis.fitted_growth_ratio(s)
+    h = analysis.on_area_grid(s, AREA_GRID, ["height"])["height"].to_numpy()
+    return {"case": case, "seconds": time.perf_counter() - t0, "dt": T["dt"].to_numpy()[:-1],
+            "time": T["time"].to_numpy(), "area": T["area_total"].to_numpy(), "height": T["height"].to_numpy(),
+            "error": T["growth_error"].to_numpy()[:-1], "h_grid": h, "fit": fit,
+            "margin_grid": min(margins["grid"], default=np.inf),
+            "margin_accept": min(margins["accept"], default=np.inf)}
+
+
+def rel(a, b):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    ok = np.isfinite(a) & np.isfinite(b)
+    return float(np.max(np.abs(a[ok] - b[ok]) / np.maximum(np.abs(b[ok]), 1e-300), initial=0.0))
+
+
+def compare(p, r):
+    """Relative changes of a perturbed run p against its reference r."""
+    same = len(p["dt"]) == len(r["dt"]) and np.array_equal(p["dt"], r["dt"])
+    n = min(len(p["dt"]), len(r["dt"]))
+    t_end = min(p["time"][-1], r["time"][-1])
+    tg = np.linspace(0, t_end, 50)
+    return {"same_dt": same, "steps": (len(p["dt"]), len(r["dt"])),
+            "dt_steps_changed": int(np.sum(p["dt"][:n] != r["dt"][:n]) + abs(len(p["dt"]) - len(r["dt"]))),
+            "dt": rel(p["dt"][:n], r["dt"][:n]),
+            "error": rel(p["error"][:n], r["error"][:n]) if same else float("nan"),
+            "h_grid": rel(p["h_grid"], r["h_grid"]),
+            "A_T(t)": rel(np.interp(tg, p["time"], p["area"]), np.interp(tg, r["time"], r["area"])),
+            "h_final": rel(p["height"][-1], r["height"][-1]),
+            "kappa_star_f": rel(p["fit"]["kappa_star_f"], r["fit"]["kappa_star_f"]),
+            "r_g": rel(p["fit"]["r_g"], r["fit"]["r_g"])}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--eps", type=float, default=1e-14)
+    ap.add_argument("--quick", action="store_true", help="one scene (rg9.6_eta8)")
+    args = ap.parse_args()
+    scenes = ["rg9.6_eta8"] if args.quick else list(SCENES)
+    cases = [(s, kind, eps, mode) for s in scenes for mode in ("continuous", "quantised")
+             for kind, eps in (("none", 0.0), ("error", args.eps), ("vertices", args.eps))]
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(args.jobs) as ex:
+        res = {r["case"]: r for r in ex.map(one, cases)}
+    print(f"roundoff: {len(cases)} runs in {time.perf_counter() - t0:.0f} s, eps = {args.eps:g} (relative)")
+    keys = ["dt", "error", "h_grid", "A_T(t)", "h_final", "kappa_star_f", "r_g"]
+    worst = {"continuous": 0.0, "quantised": 0.0}
+    for s in scenes:
+        for mode in ("continuous", "quantised"):
+            r = res[(s, "none", 0.0, mode)]
+            dts = r["dt"]
+            print(f"\n{s} [{mode}] {len(dts)} steps, dt min {dts.min():.4g} max {dts.max():.4g}, "
+                  f"{np.sum(dts < dts.max())} steps below dt_max; smallest margin to a grid point "
+                  f"{r['margin_grid']:.3g}, smallest |error/max_error - 1| {r['margin_accept']:.3g}")
+            for kind in ("error", "vertices"):
+                c = compare(res[(s, kind, args.eps, mode)], r)
+                worst[mode] = max(worst[mode], c["h_grid"], c["h_final"], c["kappa_star_f"], c["r_g"])
+                print(f"  perturbed {kind:8s}: dt sequence {'identical' if c['same_dt'] else 'CHANGED'} "
+                      f"({c['dt_steps_changed']} steps differ, steps {c['steps'][0]} vs {c['steps'][1]})")
+                print("    max relative change  " + "  ".join(f"{k} {c[k]:.2e}" for k in keys))
+                print("    amplification (/eps) " + "  ".join(f"{k} {c[k] / args.eps:.2g}" for k in keys))
+    print(f"\nworst relative change of h (A_T grid, final) and fitted kappa*_f, r_g: continuous "
+          f"{worst['continuous']:.2e} (x{worst['continuous'] / args.eps:.2g} eps), quantised "
+          f"{worst['quantised']:.2e} (x{worst['quantised'] / args.eps:.2g} eps)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
