@@ -658,7 +658,7 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
                     break
             if model.max_error is None or error <= model.max_error:
                 break
-            if dt / 2 < model.dt / MAX_HALVINGS:
+            if dt <= model.dt / MAX_HALVINGS:   # rejected at the floor itself (not merely below 2 x floor)
                 if error == float("inf"):   # the predictor's relaxation failed: the physics, not the stepping
                     stop_message = (f"step {tissue.step + 1}: the Heun step was rejected down to dt = {dt:.3g} "
                                     f"(growth.dt / {MAX_HALVINGS}): {failure} (growth.max_error = {model.max_error:g})")
@@ -670,7 +670,9 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
                              "dt = %.3g (growth.dt / %d); step taken, flagged in over_tolerance",
                              tissue.step + 1, error, error_cell, model.max_error, dt, MAX_HALVINGS)
                 break
-            dt, rejected = dt / 2, rejected + 1
+            # halve, but try the floor before giving up: from a grid step that is no power-of-2
+            # multiple of the floor, halving jumps past it
+            dt, rejected = max(dt / 2, model.dt / MAX_HALVINGS), rejected + 1
         trow = tissue_row(tissue, geo, terms, result)
         trow["growth_error"] = np.array([error])
         trow["predictor_evaluations"] = np.array([extra])
