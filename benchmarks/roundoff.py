@@ -10,7 +10,7 @@ controller it replaced (monkeypatched: the proposal clipped but not rounded). Pe
   what a different BLAS kernel or thread count does to the first relaxation.
 
 For each pair it prints whether the dt sequences are identical, the largest relative change
-of dt, of the error estimate (at matched steps), of h on the figures' A_T grid, of A_T(t), of
+of dt, of the error estimate (over the steps before the first dt that differs), of h on the figures' A_T grid, of A_T(t), of
 the final h and of the fitted kappa*_f and r_g (Table S2's numbers), and each change divided
 by eps (the amplification factor). It also prints the margins that decide whether a
 perturbation can change the step sequence: the smallest relative distance of a controller
@@ -22,6 +22,15 @@ controller, from which tests/workflow/ci_pipeline.py takes its tolerances.
     python benchmarks/roundoff.py [--jobs 2] [--eps 1e-14] [--quick]
 
 About 4 min on 2 cores (--quick: one scene, ~1.5 min).
+
+    python benchmarks/roundoff.py --pipeline [--eps 1e-14]
+
+runs the whole CI pipeline (config/ci.yaml, into results/roundoff) with the initial vertices of
+every simulation perturbed by eps (a sitecustomize module on PYTHONPATH patches
+simulator.run.initial_tissue in every job) and prints the relative change of every number
+tests/workflow/ci_pipeline.py compares (Table S2's r_g and kappa*_f, every claims number)
+against results/ci (run the CI pipeline first), with the verdicts that changed: the measurement
+ci_pipeline.py's RTOL_TABLE and RTOL_CLAIMS come from. About 4-5 min.
 """
 from __future__ import annotations
 
@@ -133,12 +142,14 @@ def compare(p, r):
     """Relative changes of a perturbed run p against its reference r."""
     same = len(p["dt"]) == len(r["dt"]) and np.array_equal(p["dt"], r["dt"])
     n = min(len(p["dt"]), len(r["dt"]))
+    first = int(np.argmax(p["dt"][:n] != r["dt"][:n])) if np.any(p["dt"][:n] != r["dt"][:n]) else n
     t_end = min(p["time"][-1], r["time"][-1])
     tg = np.linspace(0, t_end, 50)
     return {"same_dt": same, "steps": (len(p["dt"]), len(r["dt"])),
             "dt_steps_changed": int(np.sum(p["dt"][:n] != r["dt"][:n]) + abs(len(p["dt"]) - len(r["dt"]))),
             "dt": rel(p["dt"][:n], r["dt"][:n]),
-            "error": rel(p["error"][:n], r["error"][:n]) if same else float("nan"),
+            # the estimate itself, over the steps before the first dt that differs
+            "error": rel(p["error"][:first], r["error"][:first]),
             "h_grid": rel(p["h_grid"], r["h_grid"]),
             "A_T(t)": rel(np.interp(tg, p["time"], p["area"]), np.interp(tg, r["time"], r["area"])),
             "h_final": rel(p["height"][-1], r["height"][-1]),
@@ -146,12 +157,110 @@ def compare(p, r):
             "r_g": rel(p["fit"]["r_g"], r["fit"]["r_g"])}
 
 
+SITECUSTOMIZE = """
+import os
+_eps = float(os.environ.get("ROUNDOFF_EPS", "0") or 0)
+if _eps:
+    import sys
+    sys.path.insert(0, os.environ["ROUNDOFF_ROOT"])
+    import numpy as np
+    from simulator import run as _run
+    _initial = _run.initial_tissue
+
+    def _perturbed(sc):
+        t = _initial(sc)
+        sign = np.random.default_rng(12345).choice([-1.0, 1.0], size=t.vertices.shape)
+        X = t.vertices.copy()
+        free = ~t.fixed
+        X[free] *= 1 + _eps * sign[free]
+        return t.with_(vertices=X)
+
+    _run.initial_tissue = _perturbed
+"""
+
+
+def _unit(y):
+    """One unit of the last digit of numbers printed with 3 significant digits (claims' %.3g)."""
+    y = np.abs(np.asarray(y, float))
+    return 10.0 ** (np.floor(np.log10(np.where(y > 0, y, 1.0))) - 2)
+
+
+def pipeline(eps: float) -> int:
+    """The CI pipeline with perturbed initial vertices, compared number by number with results/ci."""
+    import os
+    import subprocess
+
+    import pandas as pd
+
+    sys.path.insert(0, str(ROOT / "tests/workflow"))
+    from ci_pipeline import numbers
+
+    ref = ROOT / "results/ci"
+    if not (ref / "claims.csv").exists():
+        raise SystemExit("run python tests/workflow/ci_pipeline.py first (results/ci is the unperturbed reference)")
+    tmp = Path(tempfile.mkdtemp())
+    (tmp / "sitecustomize.py").write_text(SITECUSTOMIZE)
+    text = (ROOT / "config/ci.yaml").read_text()
+    assert "\nresults: results/ci " in text
+    (tmp / "ci.yaml").write_text(text.replace("\nresults: results/ci ", "\nresults: results/roundoff "))
+    import shutil
+
+    shutil.rmtree(ROOT / "results/roundoff", ignore_errors=True)
+    env = dict(os.environ, ROUNDOFF_EPS=repr(eps), ROUNDOFF_ROOT=str(ROOT),
+               PYTHONPATH=os.pathsep.join([str(tmp), str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    t0 = time.perf_counter()
+    res = subprocess.run([sys.executable, "-m", "snakemake", "all", "-j2", "--configfile", str(tmp / "ci.yaml")],
+                         cwd=ROOT, env=env, capture_output=True, text=True)
+    if res.returncode != 0:
+        print(res.stdout[-3000:], res.stderr[-6000:], sep="\n")
+        raise SystemExit("snakemake failed")
+    out = ROOT / "results/roundoff"
+    print(f"roundoff --pipeline: CI pipeline with initial vertices x (1 + {eps:g} r) in "
+          f"{time.perf_counter() - t0:.0f} s, compared with results/ci")
+    t2, r2 = pd.read_csv(out / "tables/table_s2.csv"), pd.read_csv(ref / "tables/table_s2.csv")
+    worst_t = 0.0
+    for c in ("r_g", "kappa_star_f"):
+        d = float(np.max(np.abs(t2[c] - r2[c]) / np.abs(r2[c])))
+        worst_t = max(worst_t, d)
+        print(f"  Table S2 {c}: max relative change {d:.2e} (x{d / eps:.2g} eps)")
+    cl, rc = pd.read_csv(out / "claims.csv"), pd.read_csv(ref / "claims.csv")
+    worst_c, worst_abs, worst_v, worst_va, worst_u = 0.0, 0.0, 0.0, 0.0, 0.0
+    for (_, a), (_, b) in zip(cl.iterrows(), rc.iterrows()):
+        x, y = numbers(a["measured"]), numbers(b["measured"])
+        if len(x) != len(y):
+            print(f"  claim {b.get('claim', '?')}: {len(x)} numbers against {len(y)}")
+            continue
+        ok = np.isfinite(x) & np.isfinite(y) & (y != 0)
+        r = float(np.max(np.abs(x[ok] - y[ok]) / np.abs(y[ok]), initial=0.0))
+        ab = float(np.max(np.abs(x - y)[np.isfinite(x) & np.isfinite(y)], initial=0.0))
+        worst_c, worst_abs = max(worst_c, r), max(worst_abs, ab)
+        v, w = float(a["value"]), float(b["value"])
+        dv = abs(v - w) if np.isfinite(v) and np.isfinite(w) else 0.0
+        rv = dv / abs(w) if w != 0 and np.isfinite(w) else 0.0
+        worst_v = max(worst_v, rv)
+        worst_va = max(worst_va, dv)
+        units = float(np.max(np.abs(x - y)[ok] / _unit(y[ok]), initial=0.0))
+        worst_u = max(worst_u, units)
+        flag = "" if a["pass"] == b["pass"] else "  VERDICT CHANGED"
+        print(f"  claim {b.get('claim', '?')}: binding value {w:.6g}: relative change {rv:.2e} (absolute {dv:.2e}); "
+              f"{len(y)} printed numbers: max relative change {r:.2e}, max absolute {ab:.2e}, "
+              f"{units:.2g} units of the 3rd significant digit{flag}")
+    print(f"worst relative change: Table S2 {worst_t:.2e}; claims binding values {worst_v:.2e} (absolute "
+          f"{worst_va:.2e}); printed claims numbers {worst_c:.2e} (absolute {worst_abs:.2e}, {worst_u:.2g} units of "
+          f"the 3rd significant digit); verdicts changed: {int((cl['pass'] != rc['pass']).sum())}")
+    return 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--eps", type=float, default=1e-14)
     ap.add_argument("--quick", action="store_true", help="one scene (rg9.6_eta8)")
+    ap.add_argument("--pipeline", action="store_true",
+                    help="the CI pipeline with perturbed initial vertices against results/ci")
     args = ap.parse_args()
+    if args.pipeline:
+        return pipeline(args.eps)
     scenes = ["rg9.6_eta8"] if args.quick else list(SCENES)
     cases = [(s, kind, eps, mode) for s in scenes for mode in ("continuous", "quantised")
              for kind, eps in (("none", 0.0), ("error", args.eps), ("vertices", args.eps))]

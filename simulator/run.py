@@ -2,7 +2,10 @@
 
 :func:`simulate` runs one scene into one run folder (see :mod:`simulator.io`). Step 0 is
 the relaxed initial dome; at every step the relaxed tissue is measured, then the rest shapes
-grow by one explicit step ``dt`` and the tissue is relaxed again. The run stops at the first
+grow by one step ``dt`` (Heun: chosen by an error controller on the grid
+``growth.dt * 2**(-j/8)``, :func:`quantise_dt`, so that a round-off change of the error
+estimate moves it only where a proposal lies within that change of a grid point) and the
+tissue is relaxed again. The run stops at the first
 step whose tissue area reaches ``stop.area_total`` (or ``area_ratio`` times the initial
 area), or after ``stop.max_steps`` steps. A relaxation that does not converge, produces a
 non-finite number or inverts a cell stops the run with a :class:`SimulationError` that

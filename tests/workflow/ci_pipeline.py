@@ -8,6 +8,10 @@
 
 Prints one line per check and a closing 'N passed, M failed' line; exits non-zero on a
 failure. `--update-reference` rewrites the references from the current results instead.
+`--no-rerun` skips step 3: .ci/run's second pass, which runs the pipeline again under another
+OpenBLAS kernel set and thread count (OPENBLAS_CORETYPE=Sandybridge OPENBLAS_NUM_THREADS=1
+OMP_NUM_THREADS=1; the environment reaches every snakemake job) and compares it with the same
+references, to show that they hold on another machine, not only on the one that wrote them.
 """
 from __future__ import annotations
 
@@ -27,10 +31,43 @@ from simulator.io import TIMING_COLUMNS  # noqa: E402
 ROOT = Path(__file__).resolve().parents[2]
 REF = ROOT / "tests/data/ci_reference"
 RUNS = ROOT / "results/ci/runs/ci"
-# Same code, same seeds, same machine kind: the numbers should agree to round-off. The
-# tolerances allow for a different BLAS/CPU summation order, not for a different result.
-RTOL_TABLE = 1e-6
-RTOL_CLAIMS = 1e-6
+# Same code, same seeds: the numbers agree to the amplified round-off of another BLAS kernel,
+# thread count or CPU, not to the last bit. The relaxation (L-BFGS to gtol 1e-5) amplifies a
+# last-bit change of its input to ~1e-5 in h from step 0 on (the soft in-plane modes); the dt
+# grid (simulator.run.quantise_dt) keeps that from changing the step sequence (except where a
+# proposal sits within it of a grid point). Tolerances: 10 x the worst change measured by
+# `python benchmarks/roundoff.py --pipeline` (the CI pipeline with every simulation's initial
+# vertices x (1 +- 1e-14), against the unperturbed one; numbers in the comments below, measured
+# for issue 11 on SkylakeX kernels, 2 threads; no verdict changed).
+RTOL_TABLE = 2e-3    # 10 x 1.9e-4: Table S2 r_g (kappa*_f: 1.1e-4)
+# claims: |x - ref| <= ATOL_CLAIMS + RTOL_CLAIMS |ref| for each binding value (full precision)
+RTOL_CLAIMS = 4e-2   # 10 x 4.1e-3: claim 11's 0.234, the worst relative change of a value >= 0.1
+ATOL_CLAIMS = 3.3e-3  # 10 x 3.3e-4: claim 3's 0.0019 (17 % relative), a difference of two near-equal h curves
+
+
+def printed_unit(y: np.ndarray) -> np.ndarray:
+    """One unit of the last digit of numbers printed with 3 significant digits (the claims'
+    ``measured`` text, %.3g): a change of any size can move the rounding by one such unit."""
+    y = np.abs(np.asarray(y, float))
+    return 10.0 ** (np.floor(np.log10(np.where(y > 0, y, 1.0))) - 2)
+
+
+def blas() -> str:
+    """The OpenBLAS kernel set (core name) and thread count numpy runs with, and the
+    environment variables that chose them."""
+    import ctypes
+    import glob
+    import os
+
+    env = " ".join(f"{k}={os.environ[k]}" for k in ("OPENBLAS_CORETYPE", "OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")
+                   if k in os.environ) or "no BLAS variables set"
+    try:
+        lib = ctypes.CDLL(glob.glob(str(Path(np.__file__).parent.parent / "numpy.libs" / "*openblas*"))[0])
+        name = lib.scipy_openblas_get_corename64_
+        name.restype = ctypes.c_char_p
+        return f"OpenBLAS core {name().decode()}, {lib.scipy_openblas_get_num_threads64_()} threads ({env})"
+    except (IndexError, OSError, AttributeError):
+        return f"OpenBLAS core unknown ({env})"
 
 
 def snakemake(*args) -> float:
@@ -83,6 +120,8 @@ def columns_check() -> tuple[str, bool, str]:
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--update-reference", action="store_true")
+    ap.add_argument("--no-rerun", action="store_true",
+                    help="skip the determinism rerun (the second pass of .ci/run, under other BLAS settings)")
     ap.add_argument("--columns-only", action="store_true",
                     help="only check the data dictionary against the existing results/ci (no snakemake)")
     args = ap.parse_args()
@@ -91,6 +130,7 @@ def main() -> int:
         print(f"{'PASS' if ok else 'FAIL'}  {name}  {detail}")
         return 0 if ok else 1
     checks: list[tuple[str, bool, str]] = []
+    print(f"ci pipeline: {blas()}")
     for d in ("results/ci/runs/ci", "results/ci/figures", "results/ci/tables", "results/ci/claims.csv"):
         p = ROOT / d
         shutil.rmtree(p, ignore_errors=True) if p.is_dir() else p.unlink(missing_ok=True)
@@ -115,16 +155,29 @@ def main() -> int:
     r2 = pd.read_csv(REF / "table_s2.csv")
     ok = len(t2) == len(r2) and np.allclose(t2["r_g"], r2["r_g"], rtol=RTOL_TABLE, atol=0) and \
         np.allclose(t2["kappa_star_f"], r2["kappa_star_f"], rtol=RTOL_TABLE, atol=0)
-    checks.append(("Table S2 r_g and kappa* match the reference (rtol 1e-6)", ok,
-                   f"r_g {t2['r_g'].round(4).tolist()} vs {r2['r_g'].round(4).tolist()}"))
+    worst = max(float(np.max(np.abs(t2[c] / r2[c] - 1))) for c in ("r_g", "kappa_star_f")) if len(t2) == len(r2) \
+        else float("nan")
+    checks.append((f"Table S2 r_g and kappa* match the reference (rtol {RTOL_TABLE:g})", ok,
+                   f"largest relative difference {worst:.2e}; r_g {t2['r_g'].round(4).tolist()} vs "
+                   f"{r2['r_g'].round(4).tolist()}"))
     rc = pd.read_csv(REF / "claims.csv")
     same_verdicts = list(cl["pass"]) == list(rc["pass"])
     checks.append(("claims: same verdicts as the reference", same_verdicts,
                    f"{int(cl['pass'].sum())} of {len(cl)} hold (reference {int(rc['pass'].sum())})"))
-    close = all(len(numbers(a)) == len(numbers(b)) and np.allclose(numbers(a), numbers(b), rtol=RTOL_CLAIMS,
-                                                                    atol=1e-12, equal_nan=True)
-                for a, b in zip(cl["measured"], rc["measured"]))
-    checks.append(("claims: measured numbers match the reference (rtol 1e-6)", close, ""))
+    values = len(cl) == len(rc) and np.allclose(cl["value"], rc["value"], rtol=RTOL_CLAIMS, atol=ATOL_CLAIMS,
+                                                equal_nan=True)
+    diff = np.abs(cl["value"].to_numpy(float) - rc["value"].to_numpy(float)) if len(cl) == len(rc) else np.nan
+    checks.append((f"claims: binding values match the reference (rtol {RTOL_CLAIMS:g}, atol {ATOL_CLAIMS:g})",
+                   values, f"largest absolute difference {np.nanmax(diff):.2e}"))
+    # the printed numbers (3 significant digits): the same tolerance plus one unit of the last digit
+    close = all(len(numbers(a)) == len(numbers(b)) and np.all(
+        (np.abs(numbers(a) - numbers(b)) <= ATOL_CLAIMS + RTOL_CLAIMS * np.abs(numbers(b)) + printed_unit(numbers(b)))
+        | (np.isnan(numbers(a)) & np.isnan(numbers(b))))
+        for a, b in zip(cl["measured"], rc["measured"]))
+    checks.append((f"claims: measured numbers match the reference (rtol {RTOL_CLAIMS:g}, atol {ATOL_CLAIMS:g} + "
+                   "one unit of the 3rd significant digit)", close, ""))
+    if args.no_rerun:
+        return report(checks)
     # determinism: rerun every simulation with the same seeds
     first = {d.name: pd.read_parquet(d / "tissue.parquet") for d in RUNS.iterdir()}
     cells_first = {d.name: pd.read_parquet(d / "cells.parquet") for d in RUNS.iterdir()}
@@ -135,6 +188,10 @@ def main() -> int:
     checks.append(("a second run with the same seeds gives identical tables", identical, f"{len(first)} runs"))
     t2b = pd.read_csv(ROOT / "results/ci/tables/table_s2.csv")
     checks.append(("a second run gives an identical Table S2", t2b.equals(t2), ""))
+    return report(checks)
+
+
+def report(checks: list[tuple[str, bool, str]]) -> int:
     passed = sum(ok for _, ok, _ in checks)
     for name, ok, detail in checks:
         print(f"{'PASS' if ok else 'FAIL'}  {name}  {detail}")
