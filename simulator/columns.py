@@ -189,8 +189,9 @@ COLUMNS: tuple[Column, ...] = (
     _c("predictor_evaluations", COUNT, "energy evaluations of Heun's predictor relaxation of the growth "
        "step from this step", *_TISSUE_SUMMARY),
     _c("predictor_seconds", WALL, "wall time of Heun's predictor relaxation", *_TISSUE_SUMMARY),
-    _c("dt", TIME, "growth time step taken from this step (NaN at the last step; verification tables and "
-       "figures: the scene's growth.dt)", *_TISSUE_SUMMARY, "work_precision", "paper_size", "figures"),
+    _c("dt", TIME, "growth time step taken from this step (Heun: on the grid growth.dt 2^(-j/8), j >= 0, "
+       "halved on rejection, except the step shortened to land on the area target; NaN at the last step; "
+       "verification tables and figures: the scene's growth.dt)", *_TISSUE_SUMMARY, "work_precision", "paper_size", "figures"),
     _c("rejected_steps", COUNT, "Heun steps rejected (and halved) before the accepted one", *_TISSUE_SUMMARY),
     _c("over_tolerance", BOOLEAN, "1 if the growth step from this step was taken at the smallest admissible dt "
        "(growth.dt / 64) although Heun's error estimate still exceeded growth.max_error, else 0",
