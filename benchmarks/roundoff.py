@@ -237,16 +237,22 @@ def pipeline(eps: float) -> int:
         v, w = float(a["value"]), float(b["value"])
         dv = abs(v - w) if np.isfinite(v) and np.isfinite(w) else 0.0
         rv = dv / abs(w) if w != 0 and np.isfinite(w) else 0.0
-        worst_v = max(worst_v, rv)
-        worst_va = max(worst_va, dv)
+        if a["binding"] == b["binding"]:   # a switch of the binding part is a jump, not an amplification
+            worst_v = max(worst_v, rv)
+        # ci_pipeline compares the binding margin / max(|threshold|, 1): its change is the value's
+        # where the binding part stays and the threshold is below 1
+        mg = abs(float(a["margin"]) / max(abs(float(a["threshold"])), 1.0)
+                 - float(b["margin"]) / max(abs(float(b["threshold"])), 1.0))
+        worst_va = max(worst_va, mg if np.isfinite(mg) else 0.0)
         units = float(np.max(np.abs(x - y)[ok] / _unit(y[ok]), initial=0.0))
         worst_u = max(worst_u, units)
         flag = "" if a["pass"] == b["pass"] else "  VERDICT CHANGED"
+        flag += "" if a["binding"] == b["binding"] else f"  binding part {b['binding']} -> {a['binding']}"
         print(f"  claim {b.get('claim', '?')}: binding value {w:.6g}: relative change {rv:.2e} (absolute {dv:.2e}); "
               f"{len(y)} printed numbers: max relative change {r:.2e}, max absolute {ab:.2e}, "
               f"{units:.2g} units of the 3rd significant digit{flag}")
-    print(f"worst relative change: Table S2 {worst_t:.2e}; claims binding values {worst_v:.2e} (absolute "
-          f"{worst_va:.2e}); printed claims numbers {worst_c:.2e} (absolute {worst_abs:.2e}, {worst_u:.2g} units of "
+    print(f"worst relative change: Table S2 {worst_t:.2e}; claims binding values {worst_v:.2e} (binding margins, "
+          f"absolute: {worst_va:.2e}); printed claims numbers {worst_c:.2e} (absolute {worst_abs:.2e}, {worst_u:.2g} units of "
           f"the 3rd significant digit); verdicts changed: {int((cl['pass'] != rc['pass']).sum())}")
     return 0
 

@@ -40,7 +40,8 @@ RUNS = ROOT / "results/ci/runs/ci"
 # vertices x (1 +- 1e-14), against the unperturbed one; numbers in the comments below, measured
 # for issue 11 on SkylakeX kernels, 2 threads; no verdict changed).
 RTOL_TABLE = 2e-3    # 10 x 1.9e-4: Table S2 r_g (kappa*_f: 1.1e-4)
-# claims: |x - ref| <= ATOL_CLAIMS + RTOL_CLAIMS |ref| for each binding value (full precision)
+# claims: |x - ref| <= ATOL_CLAIMS + RTOL_CLAIMS |ref| for each binding margin (full precision; its
+# change is the binding value's, the quantity measured) and each printed number (+ one printed unit)
 RTOL_CLAIMS = 4e-2   # 10 x 4.1e-3: claim 11's 0.234, the worst relative change of a value >= 0.1
 ATOL_CLAIMS = 3.3e-3  # 10 x 3.3e-4: claim 3's 0.0019 (17 % relative), a difference of two near-equal h curves
 
@@ -117,11 +118,56 @@ def columns_check() -> tuple[str, bool, str]:
             bool(files) and not gaps, f"{len(files)} files; {detail}")
 
 
+def compare(t2: pd.DataFrame, cl: pd.DataFrame) -> list[tuple[str, bool, str]]:
+    """Table S2 and the claims of a CI pipeline run against the committed references."""
+    checks: list[tuple[str, bool, str]] = []
+    r2 = pd.read_csv(REF / "table_s2.csv")
+    ok = len(t2) == len(r2) and np.allclose(t2["r_g"], r2["r_g"], rtol=RTOL_TABLE, atol=0) and \
+        np.allclose(t2["kappa_star_f"], r2["kappa_star_f"], rtol=RTOL_TABLE, atol=0)
+    worst = max(float(np.max(np.abs(t2[c] / r2[c] - 1))) for c in ("r_g", "kappa_star_f")) if len(t2) == len(r2) \
+        else float("nan")
+    checks.append((f"Table S2 r_g and kappa* match the reference (rtol {RTOL_TABLE:g})", ok,
+                   f"largest relative difference {worst:.2e}; r_g {t2['r_g'].round(4).tolist()} vs "
+                   f"{r2['r_g'].round(4).tolist()}"))
+    rc = pd.read_csv(REF / "claims.csv")
+    same_verdicts = list(cl["pass"]) == list(rc["pass"])
+    checks.append(("claims: same verdicts as the reference", same_verdicts,
+                   f"{int(cl['pass'].sum())} of {len(cl)} hold (reference {int(rc['pass'].sum())})"))
+    # the binding part's margin, in units of max(|threshold|, 1) (the quantity _claim picks the binding
+    # part by): continuous where two parts tie and the binding one switches (claim 10: E~_r -0.621
+    # against E~_o 0.621, both against 0), where the binding value jumps; below 1 it is value - threshold
+    def margin(c):
+        return c["margin"].to_numpy(float) / np.maximum(np.abs(c["threshold"].to_numpy(float)), 1.0)
+
+    if len(cl) == len(rc):
+        m, mr = margin(cl), margin(rc)
+        values = bool(np.allclose(m, mr, rtol=RTOL_CLAIMS, atol=ATOL_CLAIMS, equal_nan=True))
+        diff = np.abs(m - mr)
+        worst = int(np.nanargmax(diff)) if np.isfinite(diff).any() else 0
+        switched = [int(c) for c, a, b in zip(rc["claim"], cl["binding"], rc["binding"]) if a != b]
+        detail = (f"largest absolute difference {np.nanmax(diff):.2e} (claim {rc['claim'].iloc[worst]}); "
+                  f"binding part switched in claims {switched or 'none'}")
+    else:
+        values, detail = False, f"{len(cl)} claims against {len(rc)}"
+    checks.append((f"claims: binding margins match the reference (rtol {RTOL_CLAIMS:g}, atol {ATOL_CLAIMS:g})",
+                   values, detail))
+    # the printed numbers (3 significant digits): the same tolerance plus one unit of the last digit
+    close = all(len(numbers(a)) == len(numbers(b)) and np.all(
+        (np.abs(numbers(a) - numbers(b)) <= ATOL_CLAIMS + RTOL_CLAIMS * np.abs(numbers(b)) + printed_unit(numbers(b)))
+        | (np.isnan(numbers(a)) & np.isnan(numbers(b))))
+        for a, b in zip(cl["measured"], rc["measured"]))
+    checks.append((f"claims: measured numbers match the reference (rtol {RTOL_CLAIMS:g}, atol {ATOL_CLAIMS:g} + "
+                   "one unit of the 3rd significant digit)", close, ""))
+    return checks
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--update-reference", action="store_true")
     ap.add_argument("--no-rerun", action="store_true",
                     help="skip the determinism rerun (the second pass of .ci/run, under other BLAS settings)")
+    ap.add_argument("--compare-only", action="store_true",
+                    help="only compare the existing results/ci with the references (no snakemake)")
     ap.add_argument("--columns-only", action="store_true",
                     help="only check the data dictionary against the existing results/ci (no snakemake)")
     args = ap.parse_args()
@@ -129,6 +175,9 @@ def main() -> int:
         name, ok, detail = columns_check()
         print(f"{'PASS' if ok else 'FAIL'}  {name}  {detail}")
         return 0 if ok else 1
+    if args.compare_only:
+        return report(compare(pd.read_csv(ROOT / "results/ci/tables/table_s2.csv"),
+                              pd.read_csv(ROOT / "results/ci/claims.csv")))
     checks: list[tuple[str, bool, str]] = []
     print(f"ci pipeline: {blas()}")
     for d in ("results/ci/runs/ci", "results/ci/figures", "results/ci/tables", "results/ci/claims.csv"):
@@ -152,30 +201,7 @@ def main() -> int:
         cl.to_csv(REF / "claims.csv", index=False)
         print(f"references written to {REF}")
         return 0
-    r2 = pd.read_csv(REF / "table_s2.csv")
-    ok = len(t2) == len(r2) and np.allclose(t2["r_g"], r2["r_g"], rtol=RTOL_TABLE, atol=0) and \
-        np.allclose(t2["kappa_star_f"], r2["kappa_star_f"], rtol=RTOL_TABLE, atol=0)
-    worst = max(float(np.max(np.abs(t2[c] / r2[c] - 1))) for c in ("r_g", "kappa_star_f")) if len(t2) == len(r2) \
-        else float("nan")
-    checks.append((f"Table S2 r_g and kappa* match the reference (rtol {RTOL_TABLE:g})", ok,
-                   f"largest relative difference {worst:.2e}; r_g {t2['r_g'].round(4).tolist()} vs "
-                   f"{r2['r_g'].round(4).tolist()}"))
-    rc = pd.read_csv(REF / "claims.csv")
-    same_verdicts = list(cl["pass"]) == list(rc["pass"])
-    checks.append(("claims: same verdicts as the reference", same_verdicts,
-                   f"{int(cl['pass'].sum())} of {len(cl)} hold (reference {int(rc['pass'].sum())})"))
-    values = len(cl) == len(rc) and np.allclose(cl["value"], rc["value"], rtol=RTOL_CLAIMS, atol=ATOL_CLAIMS,
-                                                equal_nan=True)
-    diff = np.abs(cl["value"].to_numpy(float) - rc["value"].to_numpy(float)) if len(cl) == len(rc) else np.nan
-    checks.append((f"claims: binding values match the reference (rtol {RTOL_CLAIMS:g}, atol {ATOL_CLAIMS:g})",
-                   values, f"largest absolute difference {np.nanmax(diff):.2e}"))
-    # the printed numbers (3 significant digits): the same tolerance plus one unit of the last digit
-    close = all(len(numbers(a)) == len(numbers(b)) and np.all(
-        (np.abs(numbers(a) - numbers(b)) <= ATOL_CLAIMS + RTOL_CLAIMS * np.abs(numbers(b)) + printed_unit(numbers(b)))
-        | (np.isnan(numbers(a)) & np.isnan(numbers(b))))
-        for a, b in zip(cl["measured"], rc["measured"]))
-    checks.append((f"claims: measured numbers match the reference (rtol {RTOL_CLAIMS:g}, atol {ATOL_CLAIMS:g} + "
-                   "one unit of the 3rd significant digit)", close, ""))
+    checks += compare(t2, cl)
     if args.no_rerun:
         return report(checks)
     # determinism: rerun every simulation with the same seeds
