@@ -217,6 +217,16 @@ def pipeline(eps: float) -> int:
     out = ROOT / "results/roundoff"
     print(f"roundoff --pipeline: CI pipeline with initial vertices x (1 + {eps:g} r) in "
           f"{time.perf_counter() - t0:.0f} s, compared with results/ci")
+    return changes(out, ref, eps)
+
+
+def changes(out: Path, ref: Path, eps: float) -> int:
+    """Print the change of every compared number of the pipeline results ``out`` against ``ref``."""
+    import pandas as pd
+
+    sys.path.insert(0, str(ROOT / "tests/workflow"))
+    from ci_pipeline import numbers
+
     t2, r2 = pd.read_csv(out / "tables/table_s2.csv"), pd.read_csv(ref / "tables/table_s2.csv")
     worst_t = 0.0
     for c in ("r_g", "kappa_star_f"):
