@@ -2,7 +2,10 @@
 
 :func:`simulate` runs one scene into one run folder (see :mod:`simulator.io`). Step 0 is
 the relaxed initial dome; at every step the relaxed tissue is measured, then the rest shapes
-grow by one explicit step ``dt`` and the tissue is relaxed again. The run stops at the first
+grow by one step ``dt`` (Heun: chosen by an error controller on the grid
+``growth.dt * 2**(-j/8)``, :func:`quantise_dt`, so that a round-off change of the error
+estimate moves it only where a proposal lies within that change of a grid point) and the
+tissue is relaxed again. The run stops at the first
 step whose tissue area reaches ``stop.area_total`` (or ``area_ratio`` times the initial
 area), or after ``stop.max_steps`` steps. A relaxation that does not converge, produces a
 non-finite number or inverts a cell stops the run with a :class:`SimulationError` that
@@ -13,6 +16,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import sys
 import time
 from dataclasses import dataclass
@@ -277,12 +281,49 @@ def _heun(model: Model, tissue: Tissue, geo, M0, g1, kappa, dt, guess=None, exem
 
 _LOG = logging.getLogger("simulator.run")
 MAX_HALVINGS = 64   # a Heun step is rejected at most down to growth.dt / MAX_HALVINGS
+DT_GRID = 8         # the controller's steps lie on growth.dt * 2**(-j / DT_GRID), j = 0, 1, ...
+# 2**(-k/8), k = 0..7, as exact binary literals (the correctly rounded values), so that the grid
+# is the same on every machine whatever its libm's pow: grid(j) = ldexp(dt_max * _ROOTS[j % 8], -(j // 8))
+_ROOTS = tuple(float.fromhex(h) for h in (
+    "0x1.0000000000000p+0", "0x1.d5818dcfba487p-1", "0x1.ae89f995ad3adp-1", "0x1.8ace5422aa0dbp-1",
+    "0x1.6a09e667f3bcdp-1", "0x1.4bfdad5362a27p-1", "0x1.306fe0a31b715p-1", "0x1.172b83c7d517bp-1"))
+
+
+def dt_grid(dt_max: float, j: int) -> float:
+    """The j-th point of the controller's step grid, ``dt_max * 2**(-j/8)`` (j >= 0)."""
+    return math.ldexp(dt_max * _ROOTS[j % DT_GRID], -(j // DT_GRID))
+
+
+def quantise_dt(dt: float, dt_max: float, floor: float | None = None) -> float:
+    """Round a proposed step DOWN onto the grid ``dt_max * 2**(-j/8)`` (j >= 0 integer), after
+    clipping it to ``[floor, dt_max]`` (``floor`` defaults to ``dt_max / MAX_HALVINGS``, itself
+    the grid point j = 48).
+
+    Why: the controller's proposal is a smooth function of Heun's error estimate, so without a
+    grid a last-bit change of the estimate (another summation order, BLAS kernel or thread
+    count) changes every later dt, and the change grows along the run. On the grid, a round-off
+    change of the proposal moves dt only when the proposal lies within that round-off of a grid
+    point (relative spacing 2**(1/8) - 1 = 9 %). Idempotent: a grid point maps to itself.
+    """
+    floor = dt_max / MAX_HALVINGS if floor is None else floor
+    dt = min(dt_max, max(floor, float(dt)))
+    j = max(0, int(math.floor(DT_GRID * math.log2(dt_max / dt))))
+    # log2 may be off by an ulp: settle j exactly on the grid values themselves
+    while dt_grid(dt_max, j) > dt:
+        j += 1
+    while j > 0 and dt_grid(dt_max, j - 1) <= dt:
+        j -= 1
+    return dt_grid(dt_max, j)
 
 
 def _step_size(model: Model, stepper: dict, A_T: float, target: float | None) -> float:
     """The step to try: the controller's proposal, shortened to land on the area target.
 
-    Euler keeps ``growth.dt`` (the authors' variant: one update per step).
+    Euler keeps ``growth.dt`` (the authors' variant: one update per step). The proposal lies
+    on the controller's grid (:func:`quantise_dt`); the shortened landing step does not: it is
+    a smooth function of A_T and the area rate, so round-off moves it by round-off, where a
+    grid would turn a flip into a 9 % change of the last step or a step that falls short of
+    the target (one more step).
     """
     if model.integrator != "heun":
         return model.dt
@@ -296,11 +337,16 @@ def _step_size(model: Model, stepper: dict, A_T: float, target: float | None) ->
 
 def _next_step(model: Model, stepper: dict, dt: float, error: float, A_T: float) -> dict:
     """Controller of the Heun step (second order: dt ~ sqrt(max_error / error)), at most
-    ``growth.dt``; the area growth rate of the step just taken, for landing on the target."""
+    ``growth.dt``; the area growth rate of the step just taken, for landing on the target.
+
+    The proposal is clipped to ``[growth.dt / 64, growth.dt]`` and rounded down onto the grid
+    ``growth.dt * 2**(-j/8)`` (:func:`quantise_dt`), so that a round-off change of the error
+    estimate does not change the step sequence (only a proposal within round-off of a grid
+    point can flip, by one grid step)."""
     proposal = model.dt
     if model.integrator == "heun" and model.max_error is not None and error > 0 and np.isfinite(error):
         # never below the rejection floor: a stiff state must not shrink the step without end
-        proposal = max(model.dt / MAX_HALVINGS, min(model.dt, dt * min(2.0, 0.9 * np.sqrt(model.max_error / error))))
+        proposal = quantise_dt(dt * min(2.0, 0.9 * np.sqrt(model.max_error / error)), model.dt)
     rate = None if stepper["area"] is None else (A_T - stepper["area"]) / stepper["last_dt"]
     return {"dt": float(proposal), "area": A_T, "rate": stepper.get("rate") if rate is None else float(rate),
             "last_dt": dt}
@@ -615,7 +661,7 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
                     break
             if model.max_error is None or error <= model.max_error:
                 break
-            if dt / 2 < model.dt / MAX_HALVINGS:
+            if dt <= model.dt / MAX_HALVINGS:   # rejected at the floor itself (not merely below 2 x floor)
                 if error == float("inf"):   # the predictor's relaxation failed: the physics, not the stepping
                     stop_message = (f"step {tissue.step + 1}: the Heun step was rejected down to dt = {dt:.3g} "
                                     f"(growth.dt / {MAX_HALVINGS}): {failure} (growth.max_error = {model.max_error:g})")
@@ -627,7 +673,9 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
                              "dt = %.3g (growth.dt / %d); step taken, flagged in over_tolerance",
                              tissue.step + 1, error, error_cell, model.max_error, dt, MAX_HALVINGS)
                 break
-            dt, rejected = dt / 2, rejected + 1
+            # halve, but try the floor before giving up: from a grid step that is no power-of-2
+            # multiple of the floor, halving jumps past it
+            dt, rejected = max(dt / 2, model.dt / MAX_HALVINGS), rejected + 1
         trow = tissue_row(tissue, geo, terms, result)
         trow["growth_error"] = np.array([error])
         trow["predictor_evaluations"] = np.array([extra])
