@@ -123,8 +123,10 @@ def render_matrix(m: pd.DataFrame, png: str, default: str, diagnostic=()) -> Non
                                          for v in variants], fontsize=7)
     ax.set_yticks(range(len(claims)), [f"claim {c}" for c in claims], fontsize=7)
     tot = ok.sum(axis=0)
-    ax.set_title("claims by model variant: " + ", ".join(f"{v} {t}/{len(claims)}" for v, t in zip(variants, tot)),
-                 fontsize=7)
+    import textwrap
+
+    ax.set_title(textwrap.fill("claims holding: " + ", ".join(f"{v} {t}/{len(claims)}" for v, t in zip(variants, tot)),
+                               width=max(40, int(10.5 * len(variants))), break_on_hyphens=False), fontsize=7)
     fig.colorbar(im, ax=ax, label="margin / |threshold| (clipped to +-1)", shrink=0.8)
     fig.tight_layout()
     fig.savefig(png, dpi=160, metadata={"Software": None})
