@@ -36,17 +36,19 @@ def lockedFraction(runs, params):
 
 def feedbackGrowthVariants(runs, params):
     """fig:feedbackGrowth (primordial area and height against A_T for the eta sweep at r_g
-    4.8) under the default feedback exemption (top) and with feedback in every cell (bottom)."""
+    4.8) under the default feedback exemption (top) and under the other exemption variant
+    (bottom; ``params["other_variant"]``, runs ``eta_other``)."""
     fig, axes = plt.subplots(2, 2, figsize=(7, 5.4), sharey="col")
     out = []
-    labels = {"eta_rg4.8": f"default ({params['variants']['default']})", "eta_none": "feedback in every cell (none)"}
-    for row, name in enumerate(("eta_rg4.8", "eta_none")):
+    other = params["other_variant"]
+    labels = {"eta_rg4.8": f"default ({params['variants']['default']})", "eta_other": f"other exemption ({other})"}
+    for row, name in enumerate(("eta_rg4.8", "eta_other")):
         df = _eta_panels(axes[row], runs[name], params, ["area_primordium", "height"],
                          ["primordial area $A_p$ (cell sides$^2$)", "height $h$ (cell sides)"])
         seeds = int(df["replicates"].max())
         axes[row, 0].set_title(f"({'ac'[row]}) {labels[name]}, {seeds} seed(s)", fontsize=8)
         axes[row, 1].set_title(f"({'bd'[row]})", fontsize=8)
-        out.append(df.assign(set=name))
+        out.append(df.assign(set=name, variant=params["variants"]["default"] if row == 0 else other))
     axes[0, 1].legend(fontsize=6)
     fig.tight_layout()
     return fig, pd.concat(out, ignore_index=True)

@@ -76,10 +76,17 @@ for _label, _needs in FIGURES.items():
             "../scripts/figure.py"
 
 
+# the other feedback exemption drawn beside the default in feedbackGrowthVariants
+OTHER_EXEMPTION = next((v for v in [*PAPER_GRID_VARIANTS, *VARIANTS] if v != DEFAULT_VARIANT and _exempt_only(v)), None)
+if OTHER_EXEMPTION is None:
+    raise ValueError("config: variants.study needs a second variant that changes only growth.feedback_exempt "
+                     "(drawn beside the default in feedbackGrowthVariants)")
+
+
 rule fig_feedbackGrowthVariants:
     input:
         **figure_inputs({"eta_rg4.8": SUMMARY}),
-        eta_none=variant_files("none", "eta_rg4.8", "summary.parquet"),
+        eta_other=variant_files(OTHER_EXEMPTION, "eta_rg4.8", "summary.parquet"),
     output:
         pdf=RESULTS + "/figures/feedbackGrowthVariants.pdf",
         png=report(RESULTS + "/figures/feedbackGrowthVariants.png", caption="../report/fig_feedbackGrowthVariants.rst",
@@ -88,7 +95,7 @@ rule fig_feedbackGrowthVariants:
                     caption="../report/fig_feedbackGrowthVariants.rst", category="Data", subcategory="Figure data"),
     params:
         label="feedbackGrowthVariants",
-        settings=figure_params(),
+        settings={**figure_params(), "other_variant": OTHER_EXEMPTION},
     log:
         "logs/figures/feedbackGrowthVariants.log",
     localrule: True
