@@ -104,15 +104,7 @@ def one(case):
     if kind == "vertices":
         initial = run.initial_tissue
 
-        def perturbed_initial(sc):
-            t = initial(sc)
-            sign = np.random.default_rng(12345).choice([-1.0, 1.0], size=t.vertices.shape)
-            X = t.vertices.copy()
-            free = ~t.fixed
-            X[free] *= 1 + eps * sign[free]
-            return t.with_(vertices=X)
-
-        run.initial_tissue = perturbed_initial
+        run.initial_tissue = lambda sc: perturb_vertices(initial(sc), eps)
     out = Path(tempfile.mkdtemp()) / "run"
     t0 = time.perf_counter()
     try:
@@ -130,6 +122,16 @@ def one(case):
             "error": T["growth_error"].to_numpy()[:-1], "h_grid": h, "fit": fit,
             "margin_grid": min(margins["grid"], default=np.inf),
             "margin_accept": min(margins["accept"], default=np.inf)}
+
+
+def perturb_vertices(tissue, eps: float):
+    """The tissue with every free vertex coordinate x (1 + eps r), r = +-1 from a fixed seed:
+    what another BLAS kernel or thread count does to the first relaxation's input."""
+    sign = np.random.default_rng(12345).choice([-1.0, 1.0], size=tissue.vertices.shape)
+    X = tissue.vertices.copy()
+    free = ~tissue.fixed
+    X[free] *= 1 + eps * sign[free]
+    return tissue.with_(vertices=X)
 
 
 def rel(a, b):
@@ -163,26 +165,12 @@ _eps = float(os.environ.get("ROUNDOFF_EPS", "0") or 0)
 if _eps:
     import sys
     sys.path.insert(0, os.environ["ROUNDOFF_ROOT"])
-    import numpy as np
+    sys.path.insert(0, os.path.join(os.environ["ROUNDOFF_ROOT"], "benchmarks"))
+    from roundoff import perturb_vertices
     from simulator import run as _run
     _initial = _run.initial_tissue
-
-    def _perturbed(sc):
-        t = _initial(sc)
-        sign = np.random.default_rng(12345).choice([-1.0, 1.0], size=t.vertices.shape)
-        X = t.vertices.copy()
-        free = ~t.fixed
-        X[free] *= 1 + _eps * sign[free]
-        return t.with_(vertices=X)
-
-    _run.initial_tissue = _perturbed
+    _run.initial_tissue = lambda sc: perturb_vertices(_initial(sc), _eps)
 """
-
-
-def _unit(y):
-    """One unit of the last digit of numbers printed with 3 significant digits (claims' %.3g)."""
-    y = np.abs(np.asarray(y, float))
-    return 10.0 ** (np.floor(np.log10(np.where(y > 0, y, 1.0))) - 2)
 
 
 def pipeline(eps: float) -> int:
@@ -193,7 +181,7 @@ def pipeline(eps: float) -> int:
     import pandas as pd
 
     sys.path.insert(0, str(ROOT / "tests/workflow"))
-    from ci_pipeline import numbers
+    from ci_pipeline import numbers, printed_unit
 
     ref = ROOT / "results/ci"
     if not (ref / "claims.csv").exists():
@@ -225,7 +213,7 @@ def changes(out: Path, ref: Path, eps: float) -> int:
     import pandas as pd
 
     sys.path.insert(0, str(ROOT / "tests/workflow"))
-    from ci_pipeline import numbers
+    from ci_pipeline import numbers, printed_unit
 
     t2, r2 = pd.read_csv(out / "tables/table_s2.csv"), pd.read_csv(ref / "tables/table_s2.csv")
     worst_t = 0.0
@@ -254,7 +242,7 @@ def changes(out: Path, ref: Path, eps: float) -> int:
         mg = abs(float(a["margin"]) / max(abs(float(a["threshold"])), 1.0)
                  - float(b["margin"]) / max(abs(float(b["threshold"])), 1.0))
         worst_va = max(worst_va, mg if np.isfinite(mg) else 0.0)
-        units = float(np.max(np.abs(x - y)[ok] / _unit(y[ok]), initial=0.0))
+        units = float(np.max(np.abs(x - y)[ok] / printed_unit(y[ok]), initial=0.0))
         worst_u = max(worst_u, units)
         flag = "" if a["pass"] == b["pass"] else "  VERDICT CHANGED"
         flag += "" if a["binding"] == b["binding"] else f"  binding part {b['binding']} -> {a['binding']}"

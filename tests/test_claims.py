@@ -168,23 +168,31 @@ def test_claim15_numbers_have_their_closed_forms():
     assert r["value"] == pytest.approx(C.wall_shrink_change() * 13, rel=1e-9)
 
 
-def test_seed_spread_and_report_area():
-    p = params()
+def two_seeds(seed2_eta):
+    """Seed 1: the paper-like runs; seed 2: the same, with its eta sweep replaced by
+    ``seed2_eta`` (a list of runs, one per eta). Returns (seed 1's runs, both seeds' runs)."""
     a, b = paper_like(), paper_like()
     for runs, seed in ((a, 1), (b, 2)):
         for v in runs.values():
             for r in v:
                 r.scene["seed"] = seed
-    b["eta"] = [run(eta=e, seed=2, h_end=0.6 + 0.1 * e, ap_end=50.0 * (1 + 0.2 * e / 16)) for e in ETAS]
+    b["eta"] = seed2_eta
     both = {k: a[k] + b[k] for k in a}
     both["cells_eta"] = both["eta"]
+    return a, both
+
+
+def test_seed_spread_and_report_area():
+    p = params()
+    _, both = two_seeds([run(eta=e, seed=2, h_end=0.6 + 0.1 * e, ap_end=50.0 * (1 + 0.2 * e / 16)) for e in ETAS])
     out = C.evaluate(both, p)
     r4 = out.set_index("claim").loc[4]
     assert r4["seeds"] == 2 and r4["seeds_passing"] == 1
     assert r4["value_max"] == pytest.approx(0.2, rel=1e-6)
     assert "measured_report_area" in out and out["pass_report_area"].dtype == bool
     md = C.to_markdown(out)
-    assert "| 4 |" in md and "does NOT hold" in md or "holds" in md
+    row4 = next(line for line in md.splitlines() if line.startswith("| 4 |"))
+    assert "**does NOT hold**" in row4 and "| 1/2 |" in row4   # the mean fails; one seed of two passes
 
 
 def test_matrix_and_heat_map(tmp_path):
@@ -225,15 +233,8 @@ def test_seed_spread_reads_the_same_part_in_every_seed():
     """Seed 2 binds on another part than the seed mean: its number for the mean's binding part
     still enters the spread (claim 4: the A_p spread of both seeds)."""
     p = params()
-    a, b = paper_like(), paper_like()
-    for runs, seed in ((a, 1), (b, 2)):
-        for v in runs.values():
-            for r in v:
-                r.scene["seed"] = seed
     # seed 2: h falls with eta (rho binds), A_p spread 0.2
-    b["eta"] = [run(eta=e, seed=2, h_end=1.0 - 0.02 * e, ap_end=50.0 * (1 + 0.2 * e / 16)) for e in ETAS]
-    both = {k: a[k] + b[k] for k in a}
-    both["cells_eta"] = both["eta"]
+    a, both = two_seeds([run(eta=e, seed=2, h_end=1.0 - 0.02 * e, ap_end=50.0 * (1 + 0.2 * e / 16)) for e in ETAS])
     r4 = C.evaluate(both, p).set_index("claim").loc[4]
     assert r4["binding"] == "A_p spread"
     assert r4["value_max"] == pytest.approx(0.2, rel=1e-6) and np.isfinite(r4["value_sd"])

@@ -21,10 +21,6 @@ from .common import (AREA, AT, HEIGHT, LENGTH, RATE, REGION_COLOURS, REGION_NAME
 
 # ----------------------------------------------------------------------------- helpers
 
-def _seed(r) -> int:
-    return int(r.scene.get("seed", 0))
-
-
 def _end_area(r) -> float:
     return float(r.summary["area_total"].max())
 
@@ -150,7 +146,7 @@ def varyfkexponentialfit(runs, params):
                 fit = A0 * np.exp(k * t)
                 ax.plot(t, fit, color="k", ls="--", lw=0.6, alpha=0.8, zorder=3)
                 fitted.append(k)
-                rows.append(pd.DataFrame({"region": reg, "kappa_f": kf, "kappa_s": r.rates[1], "seed": _seed(r),
+                rows.append(pd.DataFrame({"region": reg, "kappa_f": kf, "kappa_s": r.rates[1], "seed": r.seed,
                                           "time": t, "mean_area": A, "fit": fit, "A0": A0, "kappa_star": k}))
             ax.plot(band["time"], band[col], color=c, lw=1.8)
             if len(group) > 1:
@@ -247,7 +243,7 @@ def cellroundness(runs, params):
         d = analysis.on_area_grid(r.summary, gg, cols)
         for k in (2, 1, 0):
             c = f"roundness_{REGION_NAMES[k]}"
-            base = {"eta": r.eta, "seed": _seed(r), "kappa_f": r.rates[0], "kappa_s": r.rates[1],
+            base = {"eta": r.eta, "seed": r.seed, "kappa_f": r.rates[0], "kappa_s": r.rates[1],
                     "region": REGION_NAMES[k]}
             rows.append({**base, "measure": "at_area", "area_total": a_star, "roundness": float(d[c].iloc[-1])})
             rows.append({**base, "measure": "mean_over_growth", "area_total": np.nan,
