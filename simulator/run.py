@@ -48,10 +48,36 @@ class Model:
     max_error: float | None = None   # Heun: a step whose error estimate exceeds it is redone at dt/2
 
 
+REFERENCE_RADIUS = lattice.SQRT3 * 9   # the paper's dome: L = 10 rings, R = sqrt(3)(L - 1)
+
+
+def dome_radius(scene: Scene) -> float:
+    """The radius of the scene's mapped dome (``lattice.radius``, default sqrt(3)(L - 1))."""
+    lat = scene["lattice"]
+    return float(lat["radius"]) if lat["radius"] is not None else lattice.SQRT3 * (lat["rings"] - 1)
+
+
+def effective_pressure(scene: Scene) -> float:
+    """The pressure P the energy uses.
+
+    With ``mechanics.size_scaling: laplace`` the scene's P is the pressure of the paper's dome
+    (R = sqrt(3) 9, L = 10) and it is scaled as P R_ref / R, so that the wall tension of a
+    sphere, T = P R / 2 (Laplace's law), and with it the strain of the walls, is the same at
+    every dome size: domes of different L are then in the same mechanical regime. Otherwise
+    (``none``, the default) P is used as given at every size. A flat lattice is not scaled.
+    """
+    m = scene["mechanics"]
+    if m["size_scaling"] == "none" or scene["lattice"]["flat"]:
+        return float(m["pressure"])
+    return float(m["pressure"]) * REFERENCE_RADIUS / dome_radius(scene)
+
+
 def model_from_scene(scene: Scene) -> Model:
     """The energy, growth law and relaxation settings a scene asks for."""
     mech = dict(scene["mechanics"])
     frame = mech.pop("rest_frame")
+    mech["pressure"] = effective_pressure(scene)
+    del mech["size_scaling"]
     g = scene["growth"]
     energy = EnergyModel(**mech)
     law = GrowthLaw(eta=g["eta"], noise=g["noise"], driver=g["driver"], stress=g["stress"],

@@ -25,7 +25,8 @@ DEFAULTS: dict[str, Any] = {
     "primordium": {"axial": [-3, 4]},
     "mechanics": {"mu": 1.0, "lam": 0.0, "mu_b": 0.1, "pressure": 0.0125875, "H0": 0.0,
                   "mixed_area": "barycentric", "gap_smoothing": 1e-3,
-                  "rest_frame": "coaxial", "barrier_min": 0.1, "barrier_stiffness": 0.01},
+                  "rest_frame": "coaxial", "barrier_min": 0.1, "barrier_stiffness": 0.01,
+                  "size_scaling": "none"},
     "growth": {"kappa_s": 0.1, "kappa_f": 0.5, "eta": 8.0, "noise": 0.1, "dt": 8.0,
                "driver": "deformation", "stress": "paper", "integrator": "heun", "max_error": 0.02,
                "feedback_exempt": "none", "noise_model": "paper"},
@@ -72,6 +73,7 @@ SCHEMA = _obj({
         "rest_frame": {"enum": ["material", "coaxial"]},
         "barrier_min": {"type": "number", "exclusiveMinimum": 0, "maximum": 1},
         "barrier_stiffness": _nonneg,
+        "size_scaling": {"enum": ["none", "laplace"]},
     }),
     "growth": _obj({
         "kappa_s": _nonneg, "kappa_f": _nonneg,
