@@ -99,7 +99,9 @@ class Memory:
         if precondition is None:
             r = q / (self.rho[last] * dot(y, y))
         else:
-            r = precondition(q) / (self.rho[last] * dot(y, precondition(y)))
+            # H0 = the preconditioner itself, unscaled: it is a Hessian, and scaling it by
+            # s'y / y'H0 y would cost a second solve per iteration (a solve costs ~2 evaluations)
+            r = precondition(q)
         return _second_loop(r, alpha, self.S, self.Y, self.rho, order)
 
     def clear(self) -> None:
@@ -159,7 +161,7 @@ def minimize(fun, x0: np.ndarray, gtol: float, max_evaluations: int, max_seconds
             memory.clear()
             d = -g if precondition is None else -precondition(g)
             slope = dot(d, g)
-        if memory.count == 0:
+        if memory.count == 0 and precondition is None:
             # steepest descent: a first step that moves no coordinate by more than 1e-3
             step = min(1.0, 1e-3 / max(float(np.abs(d).max()), 1e-300))
         else:

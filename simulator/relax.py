@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import nlopt
 import numpy as np
 
-from . import lbfgs
+from . import hessian, lbfgs
 from .energy import EnergyModel
 from .tissue import Topology
 
@@ -45,6 +45,13 @@ class RelaxSettings:
         L-BFGS memory (NLopt's default is far larger and costs ~1 ms per iteration).
     restarts : int
         Restarts from the best point after NLopt stops early.
+    precondition : {"none", "hessian"}
+        "lbfgs" only. "hessian": a relaxation still running after ``precondition_after``
+        evaluations continues with the finite-difference Hessian at its current point
+        (:mod:`simulator.hessian`, shifted to be positive definite) as the initial inverse
+        Hessian of L-BFGS, rebuilt every ``precondition_every`` evaluations. Ordinary
+        relaxations end before it and cost the same.
+    precondition_after, precondition_every : int
     xtol_abs : float
         SubPlex only: absolute coordinate tolerance (the authors used 1e-5).
     """
@@ -57,6 +64,9 @@ class RelaxSettings:
     restarts: int = 3
     xtol_abs: float = 1e-5
     initial_step: float = 1e-3
+    precondition: str = "none"
+    precondition_after: int = 150
+    precondition_every: int = 200
 
 
 @dataclass(frozen=True)
@@ -70,6 +80,7 @@ class RelaxResult:
     status: str
     converged: bool
     worst_vertex: int = -1
+    hessians: int = 0
 
 
 class _Objective:
@@ -114,7 +125,7 @@ class _Objective:
         return f
 
 
-def _relax_lbfgs(model, topo, rest_shape, X0, free, settings):
+def _relax_lbfgs(model, topo, rest_shape, X0, free, settings, shared=None):
     X = X0.copy()
     t0 = time.perf_counter()
 
@@ -123,16 +134,71 @@ def _relax_lbfgs(model, topo, rest_shape, X0, free, settings):
         terms = model.evaluate(X, topo, rest_shape, grad=True)
         return terms.total, terms.grad[free].ravel()
 
-    memory = lbfgs.Memory(settings.vector_storage, 3 * int(free.sum()))
-    r = lbfgs.minimize(fun, X0[free].ravel(), settings.gtol, settings.max_evaluations,
-                       settings.max_seconds, memory)
-    X[free] = r.x.reshape(-1, 3)
-    return X, r, time.perf_counter() - t0
+    n = 3 * int(free.sum())
+    if settings.precondition == "none":
+        r = lbfgs.minimize(fun, X0[free].ravel(), settings.gtol, settings.max_evaluations,
+                           settings.max_seconds, lbfgs.Memory(settings.vector_storage, n))
+        X[free] = r.x.reshape(-1, 3)
+        return X, r, 0, time.perf_counter() - t0
+    x, evaluations, iterations, hessians = X0[free].ravel(), 0, 0, 0
+    cache = shared if shared is not None else {}
+    if cache.get("plan_key") != _plan_key(topo, free):
+        cache.clear()
+    # the factor of an earlier relaxation of this step, if any: its states are close
+    precondition = cache.get("solve")
+    budget = settings.precondition_every if precondition is not None else settings.precondition_after
+    while True:
+        cap = min(budget, settings.max_evaluations - evaluations)
+        r = lbfgs.minimize(fun, x, settings.gtol, cap, settings.max_seconds - (time.perf_counter() - t0),
+                           lbfgs.Memory(settings.vector_storage, n), precondition)
+        x, evaluations, iterations = r.x, evaluations + r.evaluations, iterations + r.iterations
+        if r.status != "MAXEVAL_REACHED" or evaluations >= settings.max_evaluations:
+            break
+        # a hard relaxation: continue from here with the local Hessian as H0
+        X[free] = x.reshape(-1, 3)
+        p = _plan(topo, free)
+        H = hessian.finite_difference(lambda Y: model.evaluate(Y, topo, rest_shape, grad=True).grad, X, p)
+        evaluations += p.evaluations
+        hessians += 1
+        try:
+            factor = hessian.factor_positive(H, cache.get("shift", 0.0))
+            precondition = cache["solve"] = factor.solve
+            cache["shift"], cache["plan_key"] = factor.shift, _plan_key(topo, free)
+        except ValueError:
+            precondition = cache["solve"] = None
+        budget = settings.precondition_every
+    X[free] = x.reshape(-1, 3)
+    r = lbfgs.Result(x, r.f, r.gmax, iterations, evaluations, r.status)
+    return X, r, hessians, time.perf_counter() - t0
+
+
+_PLANS: dict = {}
+
+
+def _plan_key(topo: Topology, free: np.ndarray) -> tuple:
+    return id(topo), free.tobytes()
+
+
+def _plan(topo: Topology, free: np.ndarray) -> hessian.Plan:
+    """The Hessian plan of this topology and these free vertices (a pure function of both,
+    kept while the topology lives: it only changes at a division)."""
+    key = _plan_key(topo, free)
+    hit = _PLANS.get(key)
+    if hit is None or hit[0] is not topo:
+        if len(_PLANS) > 4:
+            _PLANS.clear()
+        hit = _PLANS[key] = (topo, hessian.plan(topo, ~free))
+    return hit[1]
 
 
 def relax(model: EnergyModel, topo: Topology, rest_shape: np.ndarray, X0: np.ndarray,
-          fixed: np.ndarray, settings: RelaxSettings = RelaxSettings()) -> RelaxResult:
+          fixed: np.ndarray, settings: RelaxSettings = RelaxSettings(),
+          shared: dict | None = None) -> RelaxResult:
     """Minimise the energy from ``X0`` with the ``fixed`` vertices held in place.
+
+    ``shared`` (``precondition: hessian`` only): a dict that carries the Hessian factor from
+    one relaxation to the next; the time loop passes one per growth step (its predictor and
+    corrector), so that a run resumed at a step boundary repeats the same numbers.
 
     Returns
     -------
@@ -145,9 +211,10 @@ def relax(model: EnergyModel, topo: Topology, rest_shape: np.ndarray, X0: np.nda
     free = ~np.asarray(fixed, dtype=bool)
     n = 3 * int(free.sum())
     if settings.method == "lbfgs":
-        X, r, seconds = _relax_lbfgs(model, topo, rest_shape, X0, free, settings)
-        return _finish(model, topo, rest_shape, X, free, settings, r.status, r.iterations, r.evaluations,
-                       seconds, r.status == "NONFINITE")
+        X, r, hessians, seconds = _relax_lbfgs(model, topo, rest_shape, X0, free, settings, shared)
+        res = _finish(model, topo, rest_shape, X, free, settings, r.status, r.iterations, r.evaluations,
+                      seconds, r.status == "NONFINITE")
+        return RelaxResult(**{**res.__dict__, "hessians": hessians})
     t0 = time.perf_counter()
     with_grad = settings.method != "sbplx"
     obj = _Objective(model, topo, rest_shape, X0, free, settings.gtol, with_grad)

@@ -205,6 +205,7 @@ def tissue_row(tissue: Tissue, geo: measure.CellGeometry, terms, result: RelaxRe
         "energy_pressure": terms.pressure, "energy_barrier": terms.barrier, "energy_total": terms.total,
         "iterations": result.iterations if result else 0,
         "evaluations": result.evaluations if result else 0,
+        "hessians": result.hessians if result else 0,
         "seconds": result.seconds if result else 0.0,
         "grad_norm": result.grad_norm if result else float("nan"),
         "status": result.status if result else "",
@@ -234,7 +235,7 @@ def _save_checkpoint(path: Path, tissue: Tissue, rng: np.random.Generator, initi
                  last=json.dumps(None if last is None else {
                      "iterations": last.iterations, "evaluations": last.evaluations,
                      "seconds": last.seconds, "grad_norm": last.grad_norm, "status": last.status,
-                     "converged": last.converged, "energy": last.energy}))
+                     "converged": last.converged, "energy": last.energy, "hessians": last.hessians}))
 
 
 def _load_checkpoint(path: Path):
@@ -270,7 +271,7 @@ def _secant(X: np.ndarray, previous: np.ndarray | None, ratio: float) -> np.ndar
     return X + ratio * (X - previous)
 
 
-def _heun(model: Model, tissue: Tissue, geo, M0, g1, kappa, dt, guess=None, exempt=None):
+def _heun(model: Model, tissue: Tissue, geo, M0, g1, kappa, dt, guess=None, exempt=None, shared=None):
     """Second-order (Heun) growth update: relax at the Euler prediction, average the rates.
 
     Returns the new rest tensors (in the cells' current planes), the local error estimate
@@ -281,7 +282,7 @@ def _heun(model: Model, tissue: Tissue, geo, M0, g1, kappa, dt, guess=None, exem
     pred = tissue.with_(rest_tensor=g1.rest_tensor, rest_normal=geo.normal)
     rest_p = pred.rest_for(model.rest_frame)
     start = _best_start(model, pred.topology, rest_p, [pred.vertices, guess])
-    res = relax(model.energy, pred.topology, rest_p, start, pred.fixed, model.relax)
+    res = relax(model.energy, pred.topology, rest_p, start, pred.fixed, model.relax, shared)
     check_tissue(pred, res, tissue.step + 1)
     pred = pred.with_(vertices=res.vertices)
     geo_p = measure.cell_geometry(res.vertices, pred.topology, model.energy.mixed_area)
@@ -667,7 +668,8 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
                 or (stop["max_time"] is not None and tissue.time >= stop["max_time"]))
         dt = _step_size(model, stepper, A_T, target)
         extra, extra_s, rejected, failure, predicted, stop_message = 0, 0.0, 0, "", None, ""
-        over_tolerance = 0
+        over_tolerance, hessians = 0, 0
+        shared = {}   # the step's relaxations share a Hessian factor (relax.precondition)
         while True:
             kappa = noisy_rates(tissue.growth_rate, model.law.noise, draw, dt, model.law.noise_model)
             gstep = grow_tensor(geo.M, M0, geo.normal, geo.area, kappa, model.law, dt, exempt)
@@ -678,8 +680,8 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
                 last_dt = stepper.get("last_dt") or dt
                 new_rest, (error, error_cell), pres, predicted = _heun(
                     model, tissue, geo, M0, gstep, kappa, dt, _secant(tissue.vertices, previous, dt / last_dt),
-                    exempt)
-                extra, extra_s = extra + pres.evaluations, extra_s + pres.seconds
+                    exempt, shared)
+                extra, extra_s, hessians = extra + pres.evaluations, extra_s + pres.seconds, hessians + pres.hessians
             except SimulationError as exc:
                 error, failure = float("inf"), str(exc)
                 if model.max_error is None:
@@ -706,6 +708,7 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         trow["growth_error"] = np.array([error])
         trow["predictor_evaluations"] = np.array([extra])
         trow["predictor_seconds"] = np.array([extra_s])
+        trow["predictor_hessians"] = np.array([hessians])
         trow["dt"] = np.array([float("nan") if done else dt])
         trow["rejected_steps"] = np.array([rejected])
         trow["over_tolerance"] = np.array([over_tolerance])
@@ -733,7 +736,7 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         X0 = _best_start(model, tissue.topology, rest,
                          [tissue.vertices, _secant(tissue.vertices, previous, dt / last_dt), predicted])
         previous = tissue.vertices
-        result = relax(model.energy, tissue.topology, rest, X0, tissue.fixed, model.relax)
+        result = relax(model.energy, tissue.topology, rest, X0, tissue.fixed, model.relax, shared)
         step = tissue.step + 1
         try:
             check_tissue(tissue, result, step)

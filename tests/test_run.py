@@ -54,9 +54,12 @@ def test_complete_folder_is_refused(tmp_path):
         simulate(sc, tmp_path / "r")
 
 
-def test_resume_after_sigkill_gives_identical_numbers(tmp_path):
-    # long enough that the kill, right after the first checkpoint, always lands mid-run
-    scene = {**SMALL, "stop": {"area_total": None, "max_steps": 150}}
+@pytest.mark.parametrize("relax_keys", [{}, {"precondition": "hessian", "precondition_after": 0}],
+                         ids=["plain", "preconditioned"])
+def test_resume_after_sigkill_gives_identical_numbers(tmp_path, relax_keys):
+    # long enough that the kill, right after the first checkpoint, always lands mid-run; the
+    # preconditioned case builds Hessians in every relaxation and shares them within a step
+    scene = {**SMALL, "stop": {"area_total": None, "max_steps": 150}, "relax": relax_keys}
     ref = simulate(validate(scene), tmp_path / "ref", checkpoint_every=4)
     out = tmp_path / "killed"
     code = (f"from simulator.run import simulate; from simulator.scene import validate; "

@@ -1,0 +1,216 @@
+"""Sparse Hessian of the tissue energy by finite differences of its exact gradient, and a
+positive definite factorisation of it: the preconditioner of hard relaxations.
+
+The energy of a cell couples its own vertices; the bending term of a vertex couples the
+vertices of every cell around it (the cotangent weights and the mixed area read the cell
+centroids). Two vertices therefore interact when they belong to cells around a common
+vertex, and the Hessian's vertex pattern is ``S @ S`` with ``S`` the "share a cell"
+pattern. A graph colouring in which two vertices of one colour never share a row of that
+pattern lets one gradient difference recover every column of a colour at once (Curtis,
+Powell & Reid 1974): about 50 colours at every dome size, so the Hessian costs ~150
+gradient evaluations whatever the tissue size.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spl
+from numba import njit
+
+from .tissue import Topology
+
+SHIFT_START = 1e-5      # first diagonal shift, relative to the mean |diagonal|
+SHIFT_GROWTH = 4.0
+SHIFT_TRIES = 20
+
+
+def vertex_pattern(topo: Topology) -> sp.csr_matrix:
+    """Boolean (n_vertices, n_vertices) pattern of vertex pairs the energy couples.
+
+    Parameters
+    ----------
+    topo : Topology
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix
+        ``S @ S`` where ``S[v, w]`` is true when ``v`` and ``w`` share a cell.
+    """
+    n_cells = len(topo.sides)
+    C = sp.csr_matrix((np.ones(len(topo.fan_cell)), (topo.fan_cell, topo.fan_a)),
+                      shape=(n_cells, topo.n_vertices))
+    S = (C.T @ C).astype(bool).astype(np.int32)
+    return (S @ S).astype(bool).tocsr()
+
+
+@njit(cache=True)
+def _greedy(indptr, indices, n):
+    colour = -np.ones(n, np.int64)
+    mark = -np.ones(n + 1, np.int64)
+    for v in range(n):
+        for k in range(indptr[v], indptr[v + 1]):
+            c = colour[indices[k]]
+            if c >= 0:
+                mark[c] = v
+        c = 0
+        while mark[c] == v:
+            c += 1
+        colour[v] = c
+    return colour
+
+
+def colouring(pattern: sp.csr_matrix) -> np.ndarray:
+    """Colours such that no two vertices of one colour have a nonzero in a common row.
+
+    Greedy, in vertex order, on the conflict graph ``pattern @ pattern``.
+    """
+    P = pattern.astype(np.int32)
+    conflict = (P @ P).tocsr()
+    return _greedy(conflict.indptr.astype(np.int64), conflict.indices.astype(np.int64), P.shape[0])
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What one finite-difference Hessian needs, fixed by the topology and the fixed vertices.
+
+    Attributes
+    ----------
+    groups : list of (vertices, rows, columns)
+        Per colour: the free vertices perturbed together, and the (row vertex, column vertex)
+        pairs of the pattern their gradient difference fills.
+    free : ndarray of bool (n_vertices,)
+    colours : int
+    """
+
+    groups: list
+    free: np.ndarray
+    colours: int
+
+    @property
+    def evaluations(self) -> int:
+        """Gradient evaluations of one Hessian (one per colour and coordinate, plus the centre)."""
+        return 3 * len(self.groups) + 1
+
+
+def plan(topo: Topology, fixed: np.ndarray) -> Plan:
+    """The colouring and the index sets of :func:`finite_difference` for this topology."""
+    free = ~np.asarray(fixed, dtype=bool)
+    pattern = vertex_pattern(topo)
+    colour = colouring(pattern)
+    csc = pattern.tocsc()
+    groups = []
+    for c in range(int(colour.max()) + 1):
+        vs = np.flatnonzero((colour == c) & free)
+        if not len(vs):
+            continue
+        sub = csc[:, vs].tocoo()
+        keep = free[sub.row]
+        groups.append((vs, sub.row[keep], vs[sub.col[keep]]))
+    return Plan(groups, free, int(colour.max()) + 1)
+
+
+def finite_difference(gradient, X: np.ndarray, p: Plan, step: float = 1e-6) -> sp.csc_matrix:
+    """Symmetrised forward-difference Hessian over the free coordinates.
+
+    Parameters
+    ----------
+    gradient : callable
+        ``gradient(X) -> (n_vertices, 3)`` exact gradient of the energy.
+    X : ndarray (n_vertices, 3)
+    p : Plan
+    step : float
+        Finite-difference step (coordinates are O(1) to O(100)).
+
+    Returns
+    -------
+    scipy.sparse.csc_matrix
+        (3 n_free, 3 n_free), free vertices in index order, coordinates interleaved.
+    """
+    g0 = gradient(X)
+    dof = -np.ones(len(X), np.int64)
+    dof[p.free] = np.arange(int(p.free.sum()))
+    rows, cols, vals = [], [], []
+    for vs, r, c in p.groups:
+        for d in range(3):
+            Xp = X.copy()
+            Xp[vs, d] += step
+            dg = (gradient(Xp) - g0) / step
+            for e in range(3):
+                rows.append(3 * dof[r] + e)
+                cols.append(3 * dof[c] + d)
+                vals.append(dg[r, e])
+    n = 3 * int(p.free.sum())
+    H = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+    return (0.5 * (H + H.T)).tocsc()
+
+
+@dataclass(frozen=True)
+class Factor:
+    """A positive definite factorisation of ``H + shift I``.
+
+    Attributes
+    ----------
+    solve : callable
+        ``solve(v) -> (H + shift I)^-1 v``.
+    shift : float
+        0 when ``H`` itself was positive definite.
+    negative_pivots : int
+        Negative pivots of the unshifted ``H``: its count of negative eigenvalues.
+    """
+
+    solve: object
+    shift: float
+    negative_pivots: int
+
+
+def _ldl_pivots(A):
+    """SuperLU with diagonal pivots only and a symmetric ordering: U's diagonal holds the
+    pivots of P^T A P = L D L^T, whose signs are A's inertia (Sylvester)."""
+    lu = spl.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                  options={"SymmetricMode": True})
+    symmetric = np.array_equal(lu.perm_r, lu.perm_c)
+    return lu, (lu.U.diagonal() if symmetric else None)
+
+
+def factor_positive(H: sp.spmatrix, first_shift: float = 0.0) -> Factor:
+    """Factorise ``H``, shifted by the smallest ``shift I`` (``SHIFT_START`` x mean |diag| times a power of
+    ``SHIFT_GROWTH``) that makes every pivot positive.
+
+    A global shift damps the soft modes whose eigenvalue is below it, so it is kept as small
+    as the factorisation allows; on an ordinary state the Hessian is positive definite and
+    no shift is applied.
+
+    Parameters
+    ----------
+    H : sparse matrix, symmetric
+    first_shift : float
+        The shift to try after 0 when ``H`` is indefinite (e.g. the last one that worked on
+        a nearby state); the ladder continues from there.
+
+    Raises
+    ------
+    ValueError
+        When no shift up to ``SHIFT_START x SHIFT_GROWTH**SHIFT_TRIES`` gives positive pivots.
+    """
+    H = sp.csc_matrix(H)
+    eye = sp.identity(H.shape[0], format="csc")
+    scale = float(np.abs(H.diagonal()).mean()) or 1.0
+    negative = None
+    ladder = [SHIFT_START * scale * SHIFT_GROWTH ** k for k in range(SHIFT_TRIES)]
+    if first_shift > 0:
+        ladder = [first_shift] + [x for x in ladder if x > first_shift]
+    for shift in [0.0] + ladder:
+        try:
+            lu, pivots = _ldl_pivots((H + shift * eye).tocsc())
+        except RuntimeError:   # exactly singular
+            pivots = None
+            lu = None
+        if pivots is not None:
+            n_neg = int(np.sum(pivots <= 0))
+            if negative is None:
+                negative = n_neg
+            if n_neg == 0:
+                return Factor(lu.solve, shift, negative)
+    raise ValueError("no diagonal shift makes the Hessian positive definite")

@@ -1,0 +1,116 @@
+"""simulator.hessian: the coloured finite-difference Hessian, its pattern, its positive
+factorisation, and the preconditioned relaxation (relax.precondition: hessian)."""
+import dataclasses
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from conftest import make_model
+from simulator import hessian
+from simulator.relax import RelaxSettings, relax
+
+
+def _dense_fd(gradient, X, free, step=1e-6):
+    g0 = gradient(X)[free].ravel()
+    idx = np.flatnonzero(free)
+    H = np.zeros((3 * len(idx), 3 * len(idx)))
+    for k, v in enumerate(idx):
+        for d in range(3):
+            Xp = X.copy()
+            Xp[v, d] += step
+            H[:, 3 * k + d] = (gradient(Xp)[free].ravel() - g0) / step
+    return 0.5 * (H + H.T)
+
+
+def test_colouring_never_puts_two_vertices_of_one_row_in_one_colour(dome4):
+    pattern = hessian.vertex_pattern(dome4.topology)
+    colour = hessian.colouring(pattern)
+    rows = pattern.tolil().rows
+    for r in rows:
+        assert len(set(colour[r])) == len(r)
+    # the colour count does not grow with the tissue: a coloured Hessian costs the same at any size
+    from simulator.lattice import build_dome
+    big, _ = build_dome(12)
+    assert hessian.colouring(hessian.vertex_pattern(big.topology)).max() + 1 <= 60
+
+
+def test_pattern_holds_every_coupling_of_the_energy(dome4, perturbed_dome4):
+    model = make_model()
+    free = ~dome4.fixed
+    grad = lambda Y: model.evaluate(Y, dome4.topology, dome4.rest_shape, grad=True).grad
+    H = _dense_fd(grad, perturbed_dome4, free)
+    pattern = hessian.vertex_pattern(dome4.topology).toarray()[np.ix_(free, free)]
+    outside = ~np.kron(pattern, np.ones((3, 3), bool))
+    assert np.abs(H[outside]).max() < 1e-6 * np.abs(H).max()
+    assert np.abs(H[~outside]).max() > 0
+
+
+def test_coloured_hessian_equals_the_column_by_column_one(dome4, perturbed_dome4):
+    model = make_model()
+    grad = lambda Y: model.evaluate(Y, dome4.topology, dome4.rest_shape, grad=True).grad
+    plan = hessian.plan(dome4.topology, dome4.fixed)
+    H = hessian.finite_difference(grad, perturbed_dome4, plan).toarray()
+    ref = _dense_fd(grad, perturbed_dome4, ~dome4.fixed)
+    assert np.abs(H - ref).max() < 1e-9 * np.abs(ref).max() + 1e-12
+    assert plan.evaluations == 3 * len(plan.groups) + 1 < 3 * int((~dome4.fixed).sum())
+
+
+def test_coloured_hessian_of_a_quadratic_is_exact(dome4):
+    # g = A x for a random symmetric A on the pattern: the finite difference is exact up to round-off
+    rng = np.random.default_rng(3)
+    n = dome4.topology.n_vertices
+    P = sp.kron(hessian.vertex_pattern(dome4.topology), np.ones((3, 3))).tocoo()
+    A = sp.coo_matrix((rng.normal(size=P.nnz), (P.row, P.col)), shape=(3 * n, 3 * n))
+    A = (A + A.T).tocsr()
+    plan = hessian.plan(dome4.topology, dome4.fixed)
+    H = hessian.finite_difference(lambda Y: (A @ Y.ravel()).reshape(-1, 3), rng.normal(size=(n, 3)), plan, step=1.0)
+    f3 = np.repeat(~dome4.fixed, 3)
+    assert np.abs(H.toarray() - A[f3][:, f3].toarray()).max() < 1e-12
+
+
+def test_factor_positive_solves_exactly_when_definite_and_shifts_when_not():
+    rng = np.random.default_rng(5)
+    B = sp.random(40, 40, density=0.1, random_state=7)
+    spd = (B @ B.T + sp.identity(40)).tocsc()
+    f = hessian.factor_positive(spd)
+    v = rng.normal(size=40)
+    assert f.shift == 0 and f.negative_pivots == 0
+    assert np.allclose(spd @ f.solve(v), v, atol=1e-10)
+    indefinite = (spd - sp.diags([spd[0, 0] + 1.0] + [0.0] * 39)).tocsc()   # a negative diagonal entry
+    lam_min = np.linalg.eigvalsh(indefinite.toarray()).min()
+    assert lam_min < 0
+    g = hessian.factor_positive(indefinite)
+    assert g.negative_pivots == 1
+    assert g.shift > -lam_min
+    M = indefinite + g.shift * sp.identity(40)
+    assert np.linalg.eigvalsh(M.toarray()).min() > 0
+    assert np.allclose(M @ g.solve(v), v, atol=1e-8)
+
+
+@pytest.mark.parametrize("after", [20, 60])
+def test_preconditioned_relaxation_reaches_the_same_minimum_in_fewer_iterations(dome4, perturbed_dome4, after):
+    model = make_model()
+    base = RelaxSettings(gtol=1e-7)
+    plain = relax(model, dome4.topology, dome4.rest_shape, perturbed_dome4, dome4.fixed, base)
+    pre = relax(model, dome4.topology, dome4.rest_shape, perturbed_dome4, dome4.fixed,
+                dataclasses.replace(base, precondition="hessian", precondition_after=after))
+    assert plain.converged and pre.converged and pre.hessians >= 1
+    assert pre.grad_norm < 1e-7
+    assert pre.energy == pytest.approx(plain.energy, rel=1e-10)
+    assert np.abs(pre.vertices - plain.vertices).max() < 1e-4
+    # the search itself (the Hessian's own evaluations aside) is far shorter; whether that pays
+    # for the Hessian depends on the size (benchmarks/precondition.py), not at L = 4
+    search = pre.evaluations - pre.hessians * hessian.plan(dome4.topology, dome4.fixed).evaluations
+    assert search < 0.6 * plain.evaluations
+
+
+def test_shared_factor_is_reused_by_the_next_relaxation(dome4, perturbed_dome4):
+    model = make_model()
+    s = RelaxSettings(gtol=1e-7, precondition="hessian", precondition_after=0)
+    shared = {}
+    first = relax(model, dome4.topology, dome4.rest_shape, perturbed_dome4, dome4.fixed, s, shared)
+    assert first.hessians >= 1 and "solve" in shared
+    again = relax(model, dome4.topology, dome4.rest_shape, perturbed_dome4, dome4.fixed, s, shared)
+    assert again.converged and again.hessians < first.hessians + 1
+    assert again.energy == pytest.approx(first.energy, rel=1e-10)
