@@ -73,3 +73,28 @@ def find_run_folders(root: str | Path) -> list[Path]:
     """
     root = Path(root)
     return sorted(p.parent for p in root.rglob(RUN_TABLE) if p.is_file()) if root.is_dir() else []
+
+
+def longest_first(benchmark: str | Path, estimate) -> int:
+    """A Snakemake job priority that starts the longest jobs first, so that no long job
+    starts last and leaves a core idle at the end.
+
+    Parameters
+    ----------
+    benchmark : path
+        The job's Snakemake benchmark file (TSV with a column ``s``) from an earlier run of the
+        pipeline: the best predictor of its cost.
+    estimate : callable
+        ``estimate() -> seconds``, a rough guess where there is no benchmark file.
+
+    Returns
+    -------
+    int
+        Seconds, the higher the sooner.
+    """
+    import pandas as pd
+
+    try:
+        return int(min(float(pd.read_csv(benchmark, sep="\t")["s"].iloc[-1]), 1e6))
+    except (OSError, ValueError, KeyError, IndexError, pd.errors.ParserError, pd.errors.EmptyDataError):
+        return int(estimate())

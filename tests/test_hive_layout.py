@@ -213,3 +213,14 @@ def test_run_statistics_and_variant_runs_name_each_run_by_its_path(real_tree):
     a = float(RunData(folders[0]).summary["area_total"].iloc[-1])
     vt = variants.run_table([RunData(f) for f in folders], (a, a))
     assert list(vt["run"]) == labels   # two runs, not one: both folders are named seed=1
+
+
+def test_longest_first_reads_the_benchmark_else_the_estimate(tmp_path):
+    from simulator.layout import longest_first
+
+    bench = tmp_path / "run.tsv"
+    bench.write_text("s\th:m:s\tmax_rss\n123.7\t0:02:03\t250\n")
+    assert longest_first(bench, lambda: 5) == 123
+    assert longest_first(tmp_path / "missing.tsv", lambda: 5.9) == 5
+    (tmp_path / "broken.tsv").write_text("")
+    assert longest_first(tmp_path / "broken.tsv", lambda: 7) == 7

@@ -12,6 +12,7 @@ rule summarise:
     resources:
         mem_mb=1000,
         runtime=5,
+    priority: 1000000   # tiny: never queued behind a simulation
     localrule: True   # seconds per run: on SLURM it runs on the submit host, not as a job
     conda:
         "../envs/simulator.yaml"

@@ -29,7 +29,7 @@ def merge_dicts(base, over):
     return out
 
 
-from simulator.layout import PARAMS   # the run parameters, in the order of the folder levels
+from simulator.layout import PARAMS, longest_first   # the run parameters, in the order of the folder levels
 SCENE = config["scene"]
 RESULTS = config.get("results", "results")   # every output of this configuration lives under it
 RUNS_DIR = f"{RESULTS}/runs/{SCENE}"
@@ -144,6 +144,14 @@ def scene_of(inst):
         stop = scene.setdefault("stop", {})
         stop.update(config["variants"].get("stop", {}))
     return scene
+
+
+def simulate_priority(wildcards):
+    """:func:`longest_first` for a paper run; the guess follows the measured pattern: feedback
+    and division make runs long (about 40 s at eta 0, 70-200 s at eta 8 on this machine)."""
+    w = RUNSPACE.instance(wildcards)
+    bench = f"{RESULTS}/benchmarks/simulate/{SCENE}/{RUNSPACE.wildcard_pattern.format(**dict(wildcards.items()))}.tsv"
+    return longest_first(bench, lambda: 40 + 10 * float(w["eta"]) + 150 * int(w["division"]))
 
 
 def scene_for(wildcards):

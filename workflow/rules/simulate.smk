@@ -14,6 +14,7 @@ rule simulate:
     benchmark:
         f"{RESULTS}/benchmarks/simulate/{SCENE}/{RUNSPACE.wildcard_pattern}.tsv"
     threads: 1
+    priority: simulate_priority
     resources:
         mem_mb=1500,
         runtime=120,

@@ -39,6 +39,7 @@ rule verify_run:
         faces=RESULTS + "/verification/runs/{case}/faces.parquet",
     params:
         scene=lambda w: {**VERIFY, **STABILITY, **PAPER_SIZE}[w.case],
+    priority: lambda w: longest_first(f"{RESULTS}/benchmarks/verify/{w.case}.tsv", lambda: 60)
     log:
         "logs/verify/{case}.log",
     benchmark:

@@ -1,0 +1,177 @@
+"""Cost against tissue size, like with like (issue 10, items 2, 3 and 6).
+
+    python benchmarks/size_series.py                        # L = 10 20 40 57, laplace + paper P, hessian + none
+    python benchmarks/size_series.py --rings 10 20 --scaling laplace --precondition hessian
+    python benchmarks/size_series.py --report               # print from the runs already made
+
+Every run is the paper's scene (eta 8, Heun dt 4, A_T x 850/665; benchmarks/profile.py
+paper_scene) at L rings, with ``mechanics.size_scaling`` = ``laplace`` (P R fixed: the same
+mechanical regime at every size) or ``none`` (the paper's P at every size), and
+``relax.precondition`` = ``hessian`` or ``none``. Each run is a child process, so that its
+peak memory (ru_maxrss) is its own; a run already in benchmarks/out/ is read, not rerun
+(``--fresh`` reruns). Per run it prints the wall time, the relaxation seconds per unit of
+growth time, split into ordinary and hard steps (simulator.analysis.step_cost: more than
+5x the run's median evaluations), the evaluations per step and the peak memory, and per
+series the exponent b of relaxation seconds per unit growth time ~ cells^b. It then prints
+the issue's targets against what was measured. The load average is printed: timings taken
+under load are not timings.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from simulator import analysis  # noqa: E402
+
+OUT = ROOT / "benchmarks" / "out"
+TARGET_EXPONENT = 1.3
+TARGET_HARD_SHARE_L40 = 0.5
+TARGET_L57_SECONDS = 15 * 60
+TARGET_L57_MIB = 2048
+
+
+def folder(L: int, scaling: str, precondition: str) -> Path:
+    return OUT / f"size_L{L}_{scaling}_{precondition}"
+
+
+def worker(arg: dict) -> None:
+    from profile import paper_scene
+
+    from simulator.run import simulate
+
+    out = Path(arg["folder"])
+    scene = paper_scene(arg["rings"], {"size_scaling": arg["scaling"]}, {"precondition": arg["precondition"]})
+    t0 = time.perf_counter()
+    simulate(scene, out, progress=False, keep_partial=True, force=True)
+    wall = time.perf_counter() - t0
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    (out / "benchmark.json").write_text(json.dumps({"wall_seconds": wall, "peak_mib": peak,
+                                                    "load_after": os.getloadavg()[0]}))
+
+
+def run(L: int, scaling: str, precondition: str, fresh: bool, timeout: float) -> None:
+    f = folder(L, scaling, precondition)
+    if not fresh and (f / "benchmark.json").exists() and (f / "tissue.parquet").exists():
+        return
+    arg = json.dumps({"rings": L, "scaling": scaling, "precondition": precondition, "folder": str(f)})
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
+    print(f"running L = {L}, size_scaling {scaling}, precondition {precondition} (load {os.getloadavg()[0]:.2f})",
+          flush=True)
+    p = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--worker", arg], env=env,
+                       capture_output=True, text=True, timeout=timeout, cwd=ROOT)
+    if p.returncode != 0:
+        print(f"  failed (rc {p.returncode}): {p.stderr.strip().splitlines()[-1] if p.stderr.strip() else ''}")
+
+
+def measure(L: int, scaling: str, precondition: str) -> dict | None:
+    f = folder(L, scaling, precondition)
+    if not (f / "tissue.parquet").exists() or not (f / "benchmark.json").exists():
+        return None
+    t = pd.read_parquet(f / "tissue.parquet")
+    b = json.loads((f / "benchmark.json").read_text())
+    status = json.loads((f / "run.json").read_text()).get("status", "?")
+    cost = analysis.step_cost(t)
+    growth_time = float(t["time"].iloc[-1])
+    hard = cost["hard"]
+    return {"rings": L, "scaling": scaling, "precondition": precondition, "status": status,
+            "cells": int(t["n_cells"].iloc[0]), "steps": int(len(cost)), "growth_time": growth_time,
+            "wall_seconds": b["wall_seconds"], "peak_mib": b["peak_mib"], "load_after": b["load_after"],
+            "relax_seconds": analysis.relax_seconds(t),
+            "relax_per_time": analysis.relax_seconds(t) / growth_time if growth_time > 0 else np.nan,
+            "ordinary_per_time": float(cost.loc[~hard, "seconds"].sum()) / growth_time if growth_time > 0 else np.nan,
+            "hard_per_time": float(cost.loc[hard, "seconds"].sum()) / growth_time if growth_time > 0 else np.nan,
+            "hessians": int(t["hessians"].sum() + t.get("predictor_hessians", pd.Series([0])).sum())
+            if "hessians" in t else 0,
+            **analysis.cost_statistics(t)}
+
+
+def exponent(rows: list[dict], key: str) -> float:
+    rows = [r for r in rows if np.isfinite(r[key]) and r[key] > 0]
+    if len(rows) < 2:
+        return float("nan")
+    return float(np.polyfit(np.log([r["cells"] for r in rows]), np.log([r[key] for r in rows]), 1)[0])
+
+
+def report(rows: list[dict]) -> str:
+    lines = [f"load average now {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores "
+             "(each run records its own at its end)", ""]
+    head = ("L", "cells", "P scaling", "precond", "status", "steps", "wall s", "relax s/t", "ordinary s/t",
+            "hard s/t", "hard share", "evals med", "p90", "max", "Hessians", "peak MiB", "load")
+    lines.append(" | ".join(head))
+    for r in rows:
+        lines.append(" | ".join(str(x) for x in (
+            r["rings"], r["cells"], r["scaling"], r["precondition"], r["status"], r["steps"],
+            f"{r['wall_seconds']:.0f}", f"{r['relax_per_time']:.3g}", f"{r['ordinary_per_time']:.3g}",
+            f"{r['hard_per_time']:.3g}", f"{r['hard_time_share']:.2f}", f"{r['evaluations_median']:.0f}",
+            f"{r['evaluations_p90']:.0f}", f"{r['evaluations_max']:.0f}", r["hessians"], f"{r['peak_mib']:.0f}",
+            f"{r['load_after']:.2f}")))
+    lines.append("")
+    series = sorted({(r["scaling"], r["precondition"]) for r in rows})
+    for sc, pc in series:
+        sub = sorted((r for r in rows if (r["scaling"], r["precondition"]) == (sc, pc)), key=lambda r: r["cells"])
+        if len(sub) < 2:
+            continue
+        lines.append(f"P scaling {sc}, precondition {pc}, L = {[r['rings'] for r in sub]}: relaxation s per unit "
+                     f"growth time ~ cells^{exponent(sub, 'relax_per_time'):.2f} (ordinary steps "
+                     f"^{exponent(sub, 'ordinary_per_time'):.2f})")
+    lines += ["", "Targets (issue 10):"]
+    for pc in sorted({r["precondition"] for r in rows}):
+        sub = sorted((r for r in rows if r["scaling"] == "laplace" and r["precondition"] == pc), key=lambda r: r["cells"])
+        if {r["rings"] for r in sub} >= {10, 57}:
+            b = exponent(sub, "relax_per_time")
+            lines.append(f"  exponent L = 10..57, size-scaled, precondition {pc}: {b:.2f} "
+                         f"(target <= {TARGET_EXPONENT}: {'met' if b <= TARGET_EXPONENT else 'NOT met'})")
+        for r in rows:
+            if r["rings"] == 40 and r["scaling"] == "none" and r["precondition"] == pc:
+                ok = r["hard_time_share"] <= TARGET_HARD_SHARE_L40
+                lines.append(f"  hard-step share at L = 40, paper P, precondition {pc}: {r['hard_time_share']:.2f} "
+                             f"(target <= {TARGET_HARD_SHARE_L40}: {'met' if ok else 'NOT met'})")
+            if r["rings"] == 57 and r["precondition"] == pc:
+                ok = (r["wall_seconds"] <= TARGET_L57_SECONDS and r["peak_mib"] <= TARGET_L57_MIB
+                      and r["status"] == "complete")
+                lines.append(f"  L = 57 ({r['cells']} cells), P scaling {r['scaling']}, precondition {pc}: "
+                             f"{r['status']}, {r['wall_seconds'] / 60:.1f} min, peak {r['peak_mib']:.0f} MiB "
+                             f"(target <= 15 min and <= 2 GB: {'met' if ok else 'NOT met'})")
+    return "\n".join(lines)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rings", nargs="*", type=int, default=[10, 20, 40, 57])
+    ap.add_argument("--scaling", nargs="*", default=["laplace", "none"], choices=["laplace", "none"])
+    ap.add_argument("--precondition", nargs="*", default=["hessian", "none"], choices=["hessian", "none"])
+    ap.add_argument("--fresh", action="store_true", help="rerun runs already in benchmarks/out/")
+    ap.add_argument("--report", action="store_true", help="only print from the runs already made")
+    ap.add_argument("--timeout", type=float, default=4 * 3600.0, help="seconds per run")
+    ap.add_argument("--worker", help=argparse.SUPPRESS)
+    a = ap.parse_args()
+    if a.worker:
+        worker(json.loads(a.worker))
+        return 0
+    OUT.mkdir(parents=True, exist_ok=True)
+    combos = [(L, sc, pc) for sc in a.scaling for pc in a.precondition for L in a.rings]
+    if not a.report:
+        for L, sc, pc in combos:
+            run(L, sc, pc, a.fresh, a.timeout)
+    rows = [m for m in (measure(*c) for c in combos) if m is not None]
+    text = report(rows)
+    print(text)
+    pd.DataFrame(rows).to_csv(OUT / "size_series.csv", index=False)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
