@@ -20,6 +20,11 @@ from .energy import EnergyModel
 from .tissue import Topology
 
 FLOOR = 10.0   # a relaxation stuck at round-off within FLOOR x gtol counts as converged
+# precondition "auto": the Hessian preconditioner up to this many vertices. Measured on the paper
+# scene (eta 8, Heun dt 4, relaxations replayed to A_T x 1.2, one thread): 2.3x faster at L = 10
+# (600 vertices), 1.6x at L = 14 (1176), 1.7x SLOWER at L = 20 (2400), where the sparse LU's fill
+# makes a solve cost ~8 evaluations and an indefinite Hessian several factorisations
+PRECONDITION_MAX_VERTICES = 1200
 
 NLOPT_STATUS = {
     1: "SUCCESS", 2: "STOPVAL_REACHED", 3: "FTOL_REACHED", 4: "XTOL_REACHED",
@@ -45,8 +50,9 @@ class RelaxSettings:
         L-BFGS memory (NLopt's default is far larger and costs ~1 ms per iteration).
     restarts : int
         Restarts from the best point after NLopt stops early.
-    precondition : {"none", "hessian"}
-        "lbfgs" only. "hessian": a relaxation still running after ``precondition_after``
+    precondition : {"auto", "none", "hessian"}
+        "lbfgs" only. "auto": "hessian" up to ``PRECONDITION_MAX_VERTICES`` vertices, "none"
+        above. "hessian": a relaxation still running after ``precondition_after``
         evaluations continues with the finite-difference Hessian at its current point
         (:mod:`simulator.hessian`, shifted to be positive definite) as the initial inverse
         Hessian of L-BFGS, rebuilt every ``precondition_every`` evaluations. Ordinary
@@ -64,7 +70,7 @@ class RelaxSettings:
     restarts: int = 3
     xtol_abs: float = 1e-5
     initial_step: float = 1e-3
-    precondition: str = "none"
+    precondition: str = "auto"
     precondition_after: int = 150
     precondition_every: int = 200
 
@@ -135,7 +141,8 @@ def _relax_lbfgs(model, topo, rest_shape, X0, free, settings, shared=None):
         return terms.total, terms.grad[free].ravel()
 
     n = 3 * int(free.sum())
-    if settings.precondition == "none":
+    if settings.precondition == "none" or (settings.precondition == "auto"
+                                           and topo.n_vertices > PRECONDITION_MAX_VERTICES):
         r = lbfgs.minimize(fun, X0[free].ravel(), settings.gtol, settings.max_evaluations,
                            settings.max_seconds, lbfgs.Memory(settings.vector_storage, n))
         X[free] = r.x.reshape(-1, 3)
