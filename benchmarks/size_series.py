@@ -1,13 +1,14 @@
 """Cost against tissue size, like with like (issue 10, items 2, 3 and 6).
 
-    python benchmarks/size_series.py                        # L = 10 20 40 57, laplace + paper P, hessian + none
+    python benchmarks/size_series.py                        # L = 10 20 40 57, laplace + paper P, precondition auto
     python benchmarks/size_series.py --rings 10 20 --scaling laplace --precondition hessian
     python benchmarks/size_series.py --report               # print from the runs already made
 
 Every run is the paper's scene (eta 8, Heun dt 4, A_T x 850/665; benchmarks/profile.py
 paper_scene) at L rings, with ``mechanics.size_scaling`` = ``laplace`` (P R fixed: the same
 mechanical regime at every size) or ``none`` (the paper's P at every size), and
-``relax.precondition`` = ``hessian`` or ``none``. Each run is a child process, so that its
+``relax.precondition`` = ``auto`` (the default: the Hessian up to 1200 vertices), ``hessian``
+or ``none``. Each run is a child process, so that its
 peak memory (ru_maxrss) is its own; a run already in benchmarks/out/ is read, not rerun
 (``--fresh`` reruns). Per run it prints the wall time, the relaxation seconds per unit of
 growth time, split into ordinary and hard steps (simulator.analysis.step_cost: more than
@@ -152,7 +153,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rings", nargs="*", type=int, default=[10, 20, 40, 57])
     ap.add_argument("--scaling", nargs="*", default=["laplace", "none"], choices=["laplace", "none"])
-    ap.add_argument("--precondition", nargs="*", default=["hessian", "none"], choices=["hessian", "none"])
+    ap.add_argument("--precondition", nargs="*", default=["auto"], choices=["auto", "hessian", "none"])
     ap.add_argument("--fresh", action="store_true", help="rerun runs already in benchmarks/out/")
     ap.add_argument("--report", action="store_true", help="only print from the runs already made")
     ap.add_argument("--timeout", type=float, default=4 * 3600.0, help="seconds per run")

@@ -25,6 +25,7 @@ FLOOR = 10.0   # a relaxation stuck at round-off within FLOOR x gtol counts as c
 # (600 vertices), 1.6x at L = 14 (1176), 1.7x SLOWER at L = 20 (2400), where the sparse LU's fill
 # makes a solve cost ~8 evaluations and an indefinite Hessian several factorisations
 PRECONDITION_MAX_VERTICES = 1200
+MAX_HESSIANS = 4   # per relaxation; then plain L-BFGS for the rest of its evaluation budget
 
 NLOPT_STATUS = {
     1: "SUCCESS", 2: "STOPVAL_REACHED", 3: "FTOL_REACHED", 4: "XTOL_REACHED",
@@ -55,8 +56,9 @@ class RelaxSettings:
         above. "hessian": a relaxation still running after ``precondition_after``
         evaluations continues with the finite-difference Hessian at its current point
         (:mod:`simulator.hessian`, shifted to be positive definite) as the initial inverse
-        Hessian of L-BFGS, rebuilt every ``precondition_every`` evaluations. Ordinary
-        relaxations end before it and cost the same.
+        Hessian of L-BFGS, rebuilt after ``precondition_every`` evaluations, then twice as
+        many, and so on; after ``MAX_HESSIANS`` Hessians, or when a preconditioned search
+        stalls, plain L-BFGS takes the rest of the budget. Ordinary relaxations end before it.
     precondition_after, precondition_every : int
     xtol_abs : float
         SubPlex only: absolute coordinate tolerance (the authors used 1e-5).
@@ -154,13 +156,23 @@ def _relax_lbfgs(model, topo, rest_shape, X0, free, settings, shared=None):
     # the factor of an earlier relaxation of this step, if any: its states are close
     precondition = cache.get("solve")
     budget = settings.precondition_every if precondition is not None else settings.precondition_after
+    plain_rest = False
     while True:
-        cap = min(budget, settings.max_evaluations - evaluations)
+        cap = settings.max_evaluations - evaluations
+        if not plain_rest:
+            cap = min(budget, cap)
         r = lbfgs.minimize(fun, x, settings.gtol, cap, settings.max_seconds - (time.perf_counter() - t0),
                            lbfgs.Memory(settings.vector_storage, n), precondition)
         x, evaluations, iterations = r.x, evaluations + r.evaluations, iterations + r.iterations
-        if r.status != "MAXEVAL_REACHED" or evaluations >= settings.max_evaluations:
+        if (r.status not in ("MAXEVAL_REACHED", "ROUNDOFF_LIMITED") or evaluations >= settings.max_evaluations
+                or plain_rest or (r.status == "ROUNDOFF_LIMITED" and precondition is None)):
             break
+        if hessians >= MAX_HESSIANS or r.status == "ROUNDOFF_LIMITED":
+            # the Hessians did not bring it home (a stiff or collapsing state, where a shifted
+            # Hessian misleads): plain L-BFGS for the rest of the budget, as without them
+            precondition, plain_rest = None, True
+            cache.pop("solve", None)
+            continue
         # a hard relaxation: continue from here with the local Hessian as H0
         X[free] = x.reshape(-1, 3)
         p = _plan(topo, free)
@@ -173,7 +185,7 @@ def _relax_lbfgs(model, topo, rest_shape, X0, free, settings, shared=None):
             cache["shift"], cache["plan_key"] = factor.shift, _plan_key(topo, free)
         except ValueError:
             precondition = cache["solve"] = None
-        budget = settings.precondition_every
+        budget = settings.precondition_every * 2 ** (hessians - 1)
     X[free] = x.reshape(-1, 3)
     r = lbfgs.Result(x, r.f, r.gmax, iterations, evaluations, r.status)
     return X, r, hessians, time.perf_counter() - t0

@@ -114,3 +114,18 @@ def test_shared_factor_is_reused_by_the_next_relaxation(dome4, perturbed_dome4):
     again = relax(model, dome4.topology, dome4.rest_shape, perturbed_dome4, dome4.fixed, s, shared)
     assert again.converged and again.hessians < first.hessians + 1
     assert again.energy == pytest.approx(first.energy, rel=1e-10)
+
+
+def test_useless_preconditioner_gives_way_to_plain_lbfgs(dome4, perturbed_dome4, monkeypatch):
+    # a preconditioner that shrinks every step 1e6-fold cannot converge in its budget: after
+    # MAX_HESSIANS Hessians plain L-BFGS takes the rest of the budget and reaches the minimum
+    import simulator.relax as R
+
+    monkeypatch.setattr(hessian, "factor_positive",
+                        lambda H, first_shift=0.0: hessian.Factor(lambda v: 1e-6 * v, 0.0, 0))
+    model = make_model()
+    s = RelaxSettings(gtol=1e-7, precondition="hessian", precondition_after=20, precondition_every=20)
+    r = relax(model, dome4.topology, dome4.rest_shape, perturbed_dome4, dome4.fixed, s)
+    plain = relax(model, dome4.topology, dome4.rest_shape, perturbed_dome4, dome4.fixed, RelaxSettings(gtol=1e-7))
+    assert r.converged and r.hessians == R.MAX_HESSIANS
+    assert r.energy == pytest.approx(plain.energy, rel=1e-10)
