@@ -57,15 +57,18 @@ def profile(run_dir: Path) -> dict:
             "hard": describe(hard), "ordinary": describe(~hard)}
 
 
-def paper_scene(L: int, mechanics: dict | None = None, relax: dict | None = None, eta: float = 8.0):
-    """The paper's scene (eta 8, Heun dt 4) at L rings, grown to A_T x 850/665, the primordium
-    placed at the same relative distance from the summit as at L = 10."""
+def paper_scene(L: int, mechanics: dict | None = None, relax: dict | None = None, eta: float = 8.0,
+                max_time: float | None = None):
+    """The paper's scene (eta 8, Heun dt 4) at L rings, grown to A_T x 850/665 (or until the
+    growth time ``max_time``), the primordium placed at the same relative distance from the
+    summit as at L = 10."""
     from simulator.scene import validate
 
     q = -max(1, round(3 * (L - 1) / 9))
     return validate({"lattice": {"rings": L}, "primordium": {"axial": [q, -q + 1 if L > 3 else 0]},
                      "growth": {"eta": eta, "dt": 4.0}, "mechanics": mechanics or {}, "relax": relax or {},
-                     "stop": {"area_total": None, "area_ratio": 850.0 / 665.0, "max_steps": 1500},
+                     "stop": {"area_total": None, "area_ratio": 850.0 / 665.0, "max_steps": 1500,
+                              "max_time": max_time},
                      "output": {"vertices_every": 1000}})
 
 

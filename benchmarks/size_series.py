@@ -4,7 +4,8 @@
     python benchmarks/size_series.py --rings 10 20 --scaling laplace --precondition hessian
     python benchmarks/size_series.py --report               # print from the runs already made
 
-Every run is the paper's scene (eta 8, Heun dt 4, A_T x 850/665; benchmarks/profile.py
+Every run is the paper's scene (eta 8, Heun dt 4, A_T x 850/665 or growth time 320, whichever
+comes first, so that arrested domes are compared over the same growth time; benchmarks/profile.py
 paper_scene) at L rings, with ``mechanics.size_scaling`` = ``laplace`` (P R fixed: the same
 mechanical regime at every size) or ``none`` (the paper's P at every size), and
 ``relax.precondition`` = ``auto`` (the default: the Hessian up to 1200 vertices), ``hessian``
@@ -54,7 +55,9 @@ def worker(arg: dict) -> None:
     from simulator.run import simulate
 
     out = Path(arg["folder"])
-    scene = paper_scene(arg["rings"], {"size_scaling": arg["scaling"]}, {"precondition": arg["precondition"]})
+    scene = paper_scene(arg["rings"], {"size_scaling": arg["scaling"]},
+                        {"precondition": arg["precondition"], "max_seconds": arg["max_seconds"]},
+                        max_time=arg["max_time"])
     t0 = time.perf_counter()
     simulate(scene, out, progress=False, keep_partial=True, force=True)
     wall = time.perf_counter() - t0
@@ -63,11 +66,13 @@ def worker(arg: dict) -> None:
                                                     "load_after": os.getloadavg()[0]}))
 
 
-def run(L: int, scaling: str, precondition: str, fresh: bool, timeout: float) -> None:
+def run(L: int, scaling: str, precondition: str, fresh: bool, timeout: float, max_time: float | None,
+        max_seconds: float) -> None:
     f = folder(L, scaling, precondition)
     if not fresh and (f / "benchmark.json").exists() and (f / "tissue.parquet").exists():
         return
-    arg = json.dumps({"rings": L, "scaling": scaling, "precondition": precondition, "folder": str(f)})
+    arg = json.dumps({"rings": L, "scaling": scaling, "precondition": precondition, "folder": str(f),
+                      "max_time": max_time, "max_seconds": max_seconds})
     env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
     print(f"running L = {L}, size_scaling {scaling}, precondition {precondition} (load {os.getloadavg()[0]:.2f})",
           flush=True)
@@ -83,11 +88,14 @@ def measure(L: int, scaling: str, precondition: str) -> dict | None:
         return None
     t = pd.read_parquet(f / "tissue.parquet")
     b = json.loads((f / "benchmark.json").read_text())
-    status = json.loads((f / "run.json").read_text()).get("status", "?")
+    run_json = json.loads((f / "run.json").read_text())
+    status = run_json.get("status", "?")
+    # a run that ended early for another reason covers less growth time: not like with like
+    comparable = status == "complete" or run_json.get("message", "").startswith("reached stop.max_time")
     cost = analysis.step_cost(t)
     growth_time = float(t["time"].iloc[-1])
     hard = cost["hard"]
-    return {"rings": L, "scaling": scaling, "precondition": precondition, "status": status,
+    return {"rings": L, "scaling": scaling, "precondition": precondition, "status": status, "comparable": comparable,
             "cells": int(t["n_cells"].iloc[0]), "steps": int(len(cost)), "growth_time": growth_time,
             "wall_seconds": b["wall_seconds"], "peak_mib": b["peak_mib"], "load_after": b["load_after"],
             "relax_seconds": analysis.relax_seconds(t),
@@ -100,7 +108,8 @@ def measure(L: int, scaling: str, precondition: str) -> dict | None:
 
 
 def exponent(rows: list[dict], key: str) -> float:
-    rows = [r for r in rows if np.isfinite(r[key]) and r[key] > 0]
+    """Fitted b of ``key ~ cells^b`` over the runs that covered their whole growth."""
+    rows = [r for r in rows if r["comparable"] and np.isfinite(r[key]) and r[key] > 0]
     if len(rows) < 2:
         return float("nan")
     return float(np.polyfit(np.log([r["cells"] for r in rows]), np.log([r[key] for r in rows]), 1)[0])
@@ -122,7 +131,8 @@ def report(rows: list[dict]) -> str:
     lines.append("")
     series = sorted({(r["scaling"], r["precondition"]) for r in rows})
     for sc, pc in series:
-        sub = sorted((r for r in rows if (r["scaling"], r["precondition"]) == (sc, pc)), key=lambda r: r["cells"])
+        sub = sorted((r for r in rows if (r["scaling"], r["precondition"]) == (sc, pc) and r["comparable"]),
+                     key=lambda r: r["cells"])
         if len(sub) < 2:
             continue
         lines.append(f"P scaling {sc}, precondition {pc}, L = {[r['rings'] for r in sub]}: relaxation s per unit "
@@ -131,7 +141,7 @@ def report(rows: list[dict]) -> str:
     lines += ["", "Targets (issue 10):"]
     for pc in sorted({r["precondition"] for r in rows}):
         sub = sorted((r for r in rows if r["scaling"] == "laplace" and r["precondition"] == pc), key=lambda r: r["cells"])
-        if {r["rings"] for r in sub} >= {10, 57}:
+        if {r["rings"] for r in sub if r["comparable"]} >= {10, 57}:
             b = exponent(sub, "relax_per_time")
             lines.append(f"  exponent L = 10..57, size-scaled, precondition {pc}: {b:.2f} "
                          f"(target <= {TARGET_EXPONENT}: {'met' if b <= TARGET_EXPONENT else 'NOT met'})")
@@ -157,6 +167,11 @@ def main() -> int:
     ap.add_argument("--fresh", action="store_true", help="rerun runs already in benchmarks/out/")
     ap.add_argument("--report", action="store_true", help="only print from the runs already made")
     ap.add_argument("--timeout", type=float, default=4 * 3600.0, help="seconds per run")
+    ap.add_argument("--max-time", type=float, default=320.0,
+                    help="stop at this growth time as well (the L = 10 run reaches A_T 850 at ~316; "
+                         "larger domes at eta 8 arrest short of x 1.28: L = 20 size-scaled at x 1.25)")
+    ap.add_argument("--max-seconds", type=float, default=1200.0,
+                    help="relax.max_seconds (the default 120 s stops L = 57, ~10-18 ms per evaluation)")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.worker:
@@ -166,7 +181,7 @@ def main() -> int:
     combos = [(L, sc, pc) for sc in a.scaling for pc in a.precondition for L in a.rings]
     if not a.report:
         for L, sc, pc in combos:
-            run(L, sc, pc, a.fresh, a.timeout)
+            run(L, sc, pc, a.fresh, a.timeout, a.max_time, a.max_seconds)
     rows = [m for m in (measure(*c) for c in combos) if m is not None]
     text = report(rows)
     print(text)
