@@ -102,8 +102,7 @@ def measure(L: int, scaling: str, precondition: str) -> dict | None:
             "relax_per_time": analysis.relax_seconds(t) / growth_time if growth_time > 0 else np.nan,
             "ordinary_per_time": float(cost.loc[~hard, "seconds"].sum()) / growth_time if growth_time > 0 else np.nan,
             "hard_per_time": float(cost.loc[hard, "seconds"].sum()) / growth_time if growth_time > 0 else np.nan,
-            "hessians": int(t["hessians"].sum() + t.get("predictor_hessians", pd.Series([0])).sum())
-            if "hessians" in t else 0,
+            "hessians": int(sum(t[c].sum() for c in ("hessians", "predictor_hessians") if c in t)),
             **analysis.cost_statistics(t)}
 
 

@@ -167,7 +167,8 @@ COLUMNS: tuple[Column, ...] = (
        "work_precision: of the whole run, Heun's predictor included)", *_TISSUE_SUMMARY, "run_statistics",
        "work_precision"),
     _c("hessians", COUNT, "finite-difference Hessians built by the relaxation into the step "
-       "(relax.precondition: hessian; each costs simulator.hessian.Plan.evaluations evaluations, "
+       "(relax.precondition: hessian, or auto up to 1200 vertices; each costs simulator.hessian.Plan.evaluations "
+       "evaluations, "
        "counted in evaluations)", *_TISSUE_SUMMARY),
     _c("seconds", WALL, "wall time of the relaxation into the step (stability, work_precision, paper_size: "
        "relaxation seconds of the whole run, Heun's predictor included)", *_TISSUE_SUMMARY, "stability",

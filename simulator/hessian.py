@@ -157,7 +157,8 @@ class Factor:
     shift : float
         0 when ``H`` itself was positive definite.
     negative_pivots : int
-        Negative pivots of the unshifted ``H``: its count of negative eigenvalues.
+        Negative pivots of the unshifted ``H``: its count of negative eigenvalues (-1 when
+        ``H`` is exactly singular and could not be factorised unshifted).
     """
 
     solve: object
@@ -197,7 +198,7 @@ def factor_positive(H: sp.spmatrix, first_shift: float = 0.0) -> Factor:
     H = sp.csc_matrix(H)
     eye = sp.identity(H.shape[0], format="csc")
     scale = float(np.abs(H.diagonal()).mean()) or 1.0
-    negative = None
+    negative = -1
     ladder = [SHIFT_START * scale * SHIFT_GROWTH ** k for k in range(SHIFT_TRIES)]
     if first_shift > 0:
         ladder = [first_shift] + [x for x in ladder if x > first_shift]
@@ -205,12 +206,12 @@ def factor_positive(H: sp.spmatrix, first_shift: float = 0.0) -> Factor:
         try:
             lu, pivots = _ldl_pivots((H + shift * eye).tocsc())
         except RuntimeError:   # exactly singular
-            pivots = None
-            lu = None
-        if pivots is not None:
-            n_neg = int(np.sum(pivots <= 0))
-            if negative is None:
-                negative = n_neg
-            if n_neg == 0:
-                return Factor(lu.solve, shift, negative)
+            continue
+        if pivots is None:     # SuperLU pivoted off the diagonal: no inertia to read
+            continue
+        n_neg = int(np.sum(pivots <= 0))
+        if shift == 0.0:
+            negative = n_neg
+        if n_neg == 0:
+            return Factor(lu.solve, shift, negative)
     raise ValueError("no diagonal shift makes the Hessian positive definite")

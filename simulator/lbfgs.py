@@ -6,8 +6,9 @@ criterion without an exception from inside the callback. Here the two-loop recur
 compiled (numba) and the line search is backtracking from the unit quasi-Newton step (which
 L-BFGS almost always accepts). Tried and not kept, both measured on the default scene at
 L = 10: seeding each relaxation with the previous step's curvature pairs (no evaluations
-saved) and a graph-Laplacian initial Hessian (5 % fewer evaluations); the ``precondition``
-hook of :func:`minimize` remains for such experiments.
+saved) and a graph-Laplacian initial Hessian (5 % fewer evaluations). The ``precondition``
+argument of :func:`minimize` takes the initial inverse Hessian; :mod:`simulator.relax` passes
+the sparse finite-difference Hessian there on hard relaxations (``relax.precondition``).
 """
 from __future__ import annotations
 

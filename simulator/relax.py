@@ -4,7 +4,9 @@ The default is our L-BFGS (:mod:`simulator.lbfgs`) with exact gradients and a fo
 stopping rule: the relaxation has converged when the largest force component ``max |dU/dx|``
 falls below ``gtol``. NLopt's LD_LBFGS is selectable ("nlopt-lbfgs"); its status near the
 round-off floor (ROUNDOFF_LIMITED, FAILURE) is expected, and we then restart it from the best
-point a few times before declaring the relaxation unconverged. LN_SBPLX (the authors' derivative-free choice) is selectable for
+point a few times before declaring the relaxation unconverged. Our L-BFGS switches to the
+sparse finite-difference Hessian (:mod:`simulator.hessian`) as its initial inverse Hessian on a
+relaxation that runs long (``RelaxSettings.precondition``). LN_SBPLX (the authors' derivative-free choice) is selectable for
 side-by-side checks. Every relaxation has an evaluation cap and a wall-time cap.
 """
 from __future__ import annotations

@@ -112,7 +112,11 @@ def test_shared_factor_is_reused_by_the_next_relaxation(dome4, perturbed_dome4):
     first = relax(model, dome4.topology, dome4.rest_shape, perturbed_dome4, dome4.fixed, s, shared)
     assert first.hessians >= 1 and "solve" in shared
     again = relax(model, dome4.topology, dome4.rest_shape, perturbed_dome4, dome4.fixed, s, shared)
-    assert again.converged and again.hessians < first.hessians + 1
+    fresh = relax(model, dome4.topology, dome4.rest_shape, perturbed_dome4, dome4.fixed, s, {})
+    # the same start: with the shared factor no Hessian is built and far fewer evaluations
+    # are spent (measured 0 Hessians, 49 evaluations against 2 and 452 without it)
+    assert again.converged and again.hessians == 0 and fresh.hessians >= 1
+    assert again.evaluations < fresh.evaluations / 2
     assert again.energy == pytest.approx(first.energy, rel=1e-10)
 
 
