@@ -153,9 +153,10 @@ def _relax_lbfgs(model, topo, rest_shape, X0, free, settings, shared=None):
         return X, r, 0, time.perf_counter() - t0
     x, evaluations, iterations, hessians = X0[free].ravel(), 0, 0, 0
     cache = shared if shared is not None else {}
-    if cache.get("plan_key") != _plan_key(topo, free):
+    if cache.get("topo") is not topo or cache.get("free") != free.tobytes():
         cache.clear()
-    # the factor of an earlier relaxation of this step, if any: its states are close
+    # the factor of an earlier relaxation (an earlier step, or this step's predictor): the
+    # states are close
     precondition = cache.get("solve")
     budget = settings.precondition_every if precondition is not None else settings.precondition_after
     plain_rest = False
@@ -174,36 +175,84 @@ def _relax_lbfgs(model, topo, rest_shape, X0, free, settings, shared=None):
             # Hessian misleads): plain L-BFGS for the rest of the budget, as without them
             precondition, plain_rest = None, True
             cache.pop("solve", None)
+            cache.pop("origin", None)
             continue
         # a hard relaxation: continue from here with the local Hessian as H0
         X[free] = x.reshape(-1, 3)
-        p = _plan(topo, free)
-        H = hessian.finite_difference(lambda Y: model.evaluate(Y, topo, rest_shape, grad=True).grad, X, p)
-        evaluations += p.evaluations
+        evaluations += _build_factor(model, topo, rest_shape, X, free, cache)
+        precondition = cache["solve"]
         hessians += 1
-        try:
-            factor = hessian.factor_positive(H, cache.get("shift", 0.0))
-            precondition = cache["solve"] = factor.solve
-            cache["shift"], cache["plan_key"] = factor.shift, _plan_key(topo, free)
-        except ValueError:
-            precondition = cache["solve"] = None
         budget = settings.precondition_every * 2 ** (hessians - 1)
     X[free] = x.reshape(-1, 3)
     r = lbfgs.Result(x, r.f, r.gmax, iterations, evaluations, r.status)
     return X, r, hessians, time.perf_counter() - t0
 
 
+def _build_factor(model, topo, rest_shape, X, free, cache: dict) -> int:
+    """Factor the shifted finite-difference Hessian at ``X`` into ``cache`` ("solve" is None
+    if no shift makes it positive definite); returns the gradient evaluations it cost. The
+    cache also keeps where it was built ("origin"), so that :func:`restore_shared` can
+    rebuild the same factor."""
+    p = _plan(topo, free)
+    first_shift = cache.get("shift", 0.0)
+    H = hessian.finite_difference(lambda Y: model.evaluate(Y, topo, rest_shape, grad=True).grad, X, p)
+    cache.update(topo=topo, free=free.tobytes(), origin=(X.copy(), rest_shape, first_shift))
+    try:
+        factor = hessian.factor_positive(H, first_shift)
+        cache["solve"], cache["shift"] = factor.solve, factor.shift
+    except ValueError:
+        cache["solve"] = None
+    return p.evaluations
+
+
+def shared_state(shared: dict) -> dict[str, np.ndarray]:
+    """The arrays that rebuild ``shared`` exactly (:func:`restore_shared`), for a checkpoint:
+    the last shift and where the current factor was built (empty arrays when there is none)."""
+    out = {"factor_shift": np.array(shared.get("shift", np.nan)), "factor_first_shift": np.array(np.nan),
+           "factor_vertices": np.zeros((0, 3)), "factor_rest": np.zeros((0, 2)),
+           "factor_rest_normal": np.zeros((0, 3))}
+    if "origin" in shared:
+        X, rest, first = shared["origin"]
+        out.update(factor_vertices=X, factor_first_shift=np.array(first))
+        if isinstance(rest, np.ndarray):
+            out["factor_rest"] = rest
+        else:
+            out.update(factor_rest=rest.tensor, factor_rest_normal=rest.normal)
+    return out
+
+
+def restore_shared(model: EnergyModel, topo: Topology, fixed: np.ndarray, state) -> dict:
+    """The ``shared`` dict that :func:`shared_state` saved, with its factor rebuilt from the
+    same point (the finite differences and the factorisation are deterministic)."""
+    shared: dict = {}
+    if state is None or "factor_shift" not in state:
+        return shared
+    free = ~np.asarray(fixed, dtype=bool)
+    X = np.asarray(state["factor_vertices"])
+    if len(X):
+        rest = np.asarray(state["factor_rest"])
+        if len(state["factor_rest_normal"]):
+            from .energy import RestShape
+
+            rest = RestShape(rest, np.asarray(state["factor_rest_normal"]))
+        first = float(state["factor_first_shift"])
+        if first > 0:
+            shared["shift"] = first
+        _build_factor(model, topo, rest, X, free, shared)
+    shift = float(state["factor_shift"])
+    if np.isfinite(shift):
+        shared["shift"] = shift
+    shared.update(topo=topo, free=free.tobytes())
+    return shared
+
+
 _PLANS: dict = {}
-
-
-def _plan_key(topo: Topology, free: np.ndarray) -> tuple:
-    return id(topo), free.tobytes()
 
 
 def _plan(topo: Topology, free: np.ndarray) -> hessian.Plan:
     """The Hessian plan of this topology and these free vertices (a pure function of both,
     kept while the topology lives: it only changes at a division)."""
-    key = _plan_key(topo, free)
+    key = id(topo), free.tobytes()
     hit = _PLANS.get(key)
     if hit is None or hit[0] is not topo:
         if len(_PLANS) > 4:
@@ -218,8 +267,9 @@ def relax(model: EnergyModel, topo: Topology, rest_shape: np.ndarray, X0: np.nda
     """Minimise the energy from ``X0`` with the ``fixed`` vertices held in place.
 
     ``shared`` (``precondition: hessian`` only): a dict that carries the Hessian factor from
-    one relaxation to the next; the time loop passes one per growth step (its predictor and
-    corrector), so that a run resumed at a step boundary repeats the same numbers.
+    one relaxation to the next; the time loop passes one for the whole run (a division
+    clears it), and saves it in each checkpoint with :func:`shared_state`, so that a
+    resumed run rebuilds the same factor and repeats the same numbers.
 
     Returns
     -------

@@ -27,7 +27,7 @@ import numpy as np
 from . import __version__, division, geometry, io, lattice, measure
 from .energy import EnergyModel
 from .growth import GrowthLaw, feedback_exempt_cells, grow_tensor, noise_draw, noisy_rates
-from .relax import RelaxResult, RelaxSettings, relax
+from .relax import RelaxResult, RelaxSettings, relax, restore_shared, shared_state
 from .scene import Scene
 from .tissue import BOUNDARY, MERISTEM, PRIMORDIUM, Tissue, Topology
 
@@ -221,7 +221,7 @@ def tissue_row(tissue: Tissue, geo: measure.CellGeometry, terms, result: RelaxRe
 
 
 def _save_checkpoint(path: Path, tissue: Tissue, rng: np.random.Generator, initial_area_total: float,
-                     last: RelaxResult | None, rest, previous, stepper: dict) -> None:
+                     last: RelaxResult | None, rest, previous, stepper: dict, shared: dict | None = None) -> None:
     # the coaxial frame relaxes with eigenvalues fixed on the pre-relaxation axes: keep them
     rest_eigs = rest if isinstance(rest, np.ndarray) else np.zeros((0, 2))
     previous = previous if previous is not None else np.zeros((0, 3))
@@ -235,7 +235,8 @@ def _save_checkpoint(path: Path, tissue: Tissue, rng: np.random.Generator, initi
                  last=json.dumps(None if last is None else {
                      "iterations": last.iterations, "evaluations": last.evaluations,
                      "seconds": last.seconds, "grad_norm": last.grad_norm, "status": last.status,
-                     "converged": last.converged, "energy": last.energy, "hessians": last.hessians}))
+                     "converged": last.converged, "energy": last.energy, "hessians": last.hessians}),
+                 **shared_state(shared or {}))
 
 
 def _load_checkpoint(path: Path):
@@ -252,7 +253,8 @@ def _load_checkpoint(path: Path):
     rest = z["rest_eigs"] if len(z["rest_eigs"]) else None
     previous = z["previous"] if len(z["previous"]) else None
     stepper = json.loads(str(z["stepper"])) if "stepper" in z.files else {}
-    return tissue, rng, float(z["initial_area_total"]), result, rest, previous, stepper
+    factor = {k: z[k] for k in z.files if k.startswith("factor_")}
+    return tissue, rng, float(z["initial_area_total"]), result, rest, previous, stepper, factor
 
 
 def _best_start(model: Model, topo: Topology, rest, candidates) -> np.ndarray:
@@ -637,13 +639,16 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
     stop = scene["stop"]
     stepper = {"dt": model.dt, "area": None, "rate": None}
     if ckpt is not None:
-        tissue, rng, area0, result, rest, previous, saved = _load_checkpoint(ckpt)
+        tissue, rng, area0, result, rest, previous, saved, factor = _load_checkpoint(ckpt)
         stepper.update(saved)
+        # the Hessian factor the relaxations shared (relax.precondition), rebuilt where it was built
+        shared = restore_shared(model.energy, tissue.topology, tissue.fixed, factor)
         if rest is None:
             rest = tissue.rest_for(model.rest_frame)
         writer.drop_after(tissue.step - 1)
     else:
         rng = np.random.default_rng(scene.seed)
+        shared = {}
         tissue = initial_tissue(scene)
         rest = tissue.rest_for(model.rest_frame)
         result = relax(model.energy, tissue.topology, rest, tissue.vertices, tissue.fixed, model.relax)
@@ -669,7 +674,6 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         dt = _step_size(model, stepper, A_T, target)
         extra, extra_s, rejected, failure, predicted, stop_message = 0, 0.0, 0, "", None, ""
         over_tolerance, hessians = 0, 0
-        shared = {}   # the step's relaxations share a Hessian factor (relax.precondition)
         while True:
             kappa = noisy_rates(tissue.growth_rate, model.law.noise, draw, dt, model.law.noise_model)
             gstep = grow_tensor(geo.M, M0, geo.normal, geo.area, kappa, model.law, dt, exempt)
@@ -750,7 +754,8 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         stepper["profile"] = _relax_profile(model, tissue, rest, X0, result)
         if step % checkpoint_every == 0:
             writer.flush(step - 1)
-            _save_checkpoint(writer.parts / "checkpoint.npz", tissue, rng, area0, result, rest, previous, stepper)
+            _save_checkpoint(writer.parts / "checkpoint.npz", tissue, rng, area0, result, rest, previous, stepper,
+                             shared)
     bar.close(tissue.step, A_T)
     writer.flush(tissue.step)
     writer.consolidate(out)

@@ -133,3 +133,45 @@ def test_useless_preconditioner_gives_way_to_plain_lbfgs(dome4, perturbed_dome4,
     plain = relax(model, dome4.topology, dome4.rest_shape, perturbed_dome4, dome4.fixed, RelaxSettings(gtol=1e-7))
     assert r.converged and r.hessians == R.MAX_HESSIANS
     assert r.energy == pytest.approx(plain.energy, rel=1e-10)
+
+
+@pytest.mark.parametrize("frame", ["coaxial", "material"])
+def test_saved_factor_is_rebuilt_bit_for_bit(dome4, perturbed_dome4, tmp_path, frame):
+    # a checkpoint keeps where the shared factor was built; the restored factor solves exactly
+    # as the original one, so a resumed run repeats the same numbers
+    from simulator.energy import RestShape
+    from simulator.relax import restore_shared, shared_state
+
+    model = make_model()
+    rest = dome4.rest_shape if frame == "coaxial" else RestShape(dome4.rest_tensor, dome4.rest_normal)
+    s = RelaxSettings(gtol=1e-7, precondition="hessian", precondition_after=0)
+    shared = {}
+    relax(model, dome4.topology, rest, perturbed_dome4, dome4.fixed, s, shared)
+    assert shared.get("solve") is not None
+    np.savez(tmp_path / "c.npz", **shared_state(shared))
+    z = np.load(tmp_path / "c.npz")
+    back = restore_shared(model, dome4.topology, dome4.fixed, {k: z[k] for k in z.files})
+    v = np.random.default_rng(0).normal(size=3 * int((~dome4.fixed).sum()))
+    assert np.array_equal(back["solve"](v), shared["solve"](v))
+    assert back["shift"] == shared["shift"]
+    # the next relaxation takes the same path with either
+    a = relax(model, dome4.topology, rest, perturbed_dome4, dome4.fixed, s, shared)
+    b = relax(model, dome4.topology, rest, perturbed_dome4, dome4.fixed, s, back)
+    assert a.evaluations == b.evaluations and np.array_equal(a.vertices, b.vertices)
+    # nothing shared: nothing restored
+    assert "solve" not in restore_shared(model, dome4.topology, dome4.fixed, shared_state({}))
+
+
+def test_shared_factor_is_dropped_for_another_topology(dome4, perturbed_dome4):
+    # a division makes a new topology (another size): the factor of the old one is not used,
+    # even where the new object could sit at the old one's address
+    from simulator.tissue import Topology
+
+    model = make_model()
+    s = RelaxSettings(gtol=1e-7, precondition="hessian", precondition_after=0)
+    shared = {}
+    relax(model, dome4.topology, dome4.rest_shape, perturbed_dome4, dome4.fixed, s, shared)
+    t = dome4.topology
+    twin = Topology(t.n_vertices, t.offsets.copy(), t.indices.copy())
+    r = relax(model, twin, dome4.rest_shape, perturbed_dome4, dome4.fixed, s, shared)
+    assert r.hessians >= 1 and shared["topo"] is twin
