@@ -8,3 +8,7 @@ keep-going: false
 printshellcmds: true
 rerun-incomplete: true
 latency-wait: 60         # waits only when a job's output is missing; matches profiles/slurm
+# the ILP scheduler (PuLP + CBC, the default) re-solves its problem at every job's end: on the
+# full pipeline (661 jobs) the snakemake process took 38 % of a core (5:01 of CPU in 13:10, CBC's
+# own processes aside) on a 2-core machine. Greedy honours the rules' priorities the same way.
+scheduler: greedy
