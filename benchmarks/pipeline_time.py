@@ -1,0 +1,119 @@
+"""Time the whole pipeline from a fresh clone and print it against issue 10's target.
+
+``python benchmarks/pipeline_time.py`` clones this checkout's HEAD into a temporary folder, runs
+``snakemake -j2 all`` there (the shipped config: 3 seeds, the variant study, verification), and
+prints the wall time against the 15-minute target, the job seconds per rule (from the
+snakemake log: each job's start and "Finished jobid" stamps), the share of the simulations'
+job seconds spent relaxing (from their tissue tables) and the load average before and after.
+``--report LOG`` only prints that report from the log of a run made earlier (give
+``--results`` its results folder for the relaxation share). A timing is only a timing on a
+quiet machine: the load is printed beside it.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from collections import defaultdict
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+TARGET_SECONDS = 15 * 60          # the paper configuration with 3 seeds and the variant study
+TARGET_ONE_SEED_SECONDS = 8 * 60  # the issue's target for a one-seed pipeline (not the shipped config)
+
+_STAMP = re.compile(r"^\[(\w{3} \w{3} +\d+ \d\d:\d\d:\d\d \d{4})\]$")
+_RULE = re.compile(r"^(?:local)?rule (\w+):$")
+_JOBID = re.compile(r"^\s+jobid: (\d+)$")
+_DONE = re.compile(r"^Finished jobid: (\d+)")
+
+
+def job_seconds(log_lines) -> dict[str, list[float]]:
+    """Seconds of every finished job per rule, from a snakemake log (the stamp before a job's
+    ``rule`` block to the stamp before its ``Finished jobid`` line; one-second resolution)."""
+    started: dict[str, tuple[str, dt.datetime]] = {}
+    out: dict[str, list[float]] = defaultdict(list)
+    stamp = rule = None
+    for line in log_lines:
+        line = line.rstrip("\n")
+        if m := _STAMP.match(line):
+            stamp = dt.datetime.strptime(m.group(1), "%a %b %d %H:%M:%S %Y")
+        elif m := _RULE.match(line):
+            rule = m.group(1)
+        elif (m := _JOBID.match(line)) and rule is not None and stamp is not None:
+            started[m.group(1)] = (rule, stamp)
+            rule = None
+        elif (m := _DONE.match(line)) and m.group(1) in started and stamp is not None:
+            name, t0 = started.pop(m.group(1))
+            out[name].append((stamp - t0).total_seconds())
+    return dict(out)
+
+
+def relax_share(results: Path) -> tuple[float, float] | None:
+    """Relaxation seconds of every simulation and their wall seconds, from
+    ``tables/run_statistics.csv``; None when it is absent."""
+    import pandas as pd
+
+    f = results / "tables" / "run_statistics.csv"
+    if not f.is_file():
+        return None
+    d = pd.read_csv(f)
+    return float(d["relax_seconds"].sum()), float(d["wall_seconds"].sum())
+
+
+def report(log: Path, wall: float | None, results: Path | None, load: tuple[float, float] | None) -> str:
+    jobs = job_seconds(log.read_text().splitlines())
+    total = sum(sum(v) for v in jobs.values())
+    lines = []
+    if wall is not None:
+        lines.append(f"snakemake -j2 all: {wall / 60:.1f} min wall; target {TARGET_SECONDS / 60:.0f} min: "
+                     f"ratio {wall / TARGET_SECONDS:.2f} ({'met' if wall <= TARGET_SECONDS else 'NOT met'})")
+    if load is not None:
+        lines.append(f"load average (1 min): before {load[0]:.2f}, after {load[1]:.2f} on {os.cpu_count()} cores")
+    lines.append(f"job seconds: {total:.0f} in {sum(len(v) for v in jobs.values())} jobs"
+                 + (f" ({total / wall:.2f} cores busy on average)" if wall else ""))
+    for name, v in sorted(jobs.items(), key=lambda kv: -sum(kv[1]))[:8]:
+        s = sorted(v)
+        lines.append(f"  {name:28s} {len(v):4d} jobs {sum(v):8.0f} s  median {s[len(s) // 2]:6.1f} s  max {s[-1]:6.0f} s")
+    share = relax_share(results) if results is not None else None
+    if share is not None:
+        lines.append(f"simulations: {share[0]:.0f} s relaxing of {share[1]:.0f} s of their wall time "
+                     f"({share[0] / share[1]:.0%}); relaxation alone on 2 cores: {share[0] / 2 / 60:.1f} min")
+    return "\n".join(lines)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--report", type=Path, metavar="LOG", help="only report from this snakemake log")
+    ap.add_argument("--results", type=Path, help="the results folder of that run (relaxation share)")
+    ap.add_argument("--keep", action="store_true", help="keep the clone (its path is printed)")
+    args = ap.parse_args()
+    if args.report is not None:
+        if not args.report.is_file():
+            ap.error(f"--report: no such log {str(args.report)!r}")
+        print(report(args.report, None, args.results, None))
+        return 0
+    work = Path(tempfile.mkdtemp(prefix="pipeline_time_"))
+    clone = work / "clone"
+    subprocess.run(["git", "clone", "-q", str(ROOT), str(clone)], check=True)
+    log = work / "snakemake.log"
+    load0 = os.getloadavg()[0]
+    t0 = time.perf_counter()
+    with open(log, "w") as fh:
+        rc = subprocess.run(["snakemake", "-j2", "all"], cwd=clone, stdout=fh, stderr=subprocess.STDOUT).returncode
+    wall = time.perf_counter() - t0
+    print(report(log, wall, clone / "results", (load0, os.getloadavg()[0])))
+    if rc != 0:
+        print(f"snakemake failed (rc {rc}); its log: {log}")
+    print(f"clone: {clone}" if args.keep or rc != 0 else "")
+    if not args.keep and rc == 0:
+        subprocess.run(["rm", "-rf", str(work)], check=False)
+    return rc
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,61 @@
+"""benchmarks/pipeline_time.py: the job seconds it reads from a snakemake log."""
+from __future__ import annotations
+
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / "benchmarks" / "pipeline_time.py"
+_spec = importlib.util.spec_from_file_location("pipeline_time", SCRIPT)
+pipeline_time = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(pipeline_time)
+
+# the shape of a snakemake 9 log: two jobs started together, finished out of order, one
+# rule declared "localrule", a job still running at the end
+LOG = """\
+Select jobs to execute...
+[Fri Dec 18 06:29:31 2026]
+localrule simulate:
+    output: results/runs/a/tissue.parquet
+    jobid: 358
+    priority: 270
+
+[Fri Dec 18 06:29:31 2026]
+rule verify_run:
+    output: results/verification/b.parquet
+    jobid: 12
+
+[Fri Dec 18 06:29:52 2026]
+Finished jobid: 12 (Rule: verify_run)
+1 of 4 steps (25%) done
+[Fri Dec 18 06:29:53 2026]
+localrule summarise:
+    jobid: 548
+
+[Fri Dec 18 06:30:07 2026]
+Finished jobid: 358 (Rule: simulate)
+[Fri Dec 18 06:30:08 2026]
+Finished jobid: 548 (Rule: summarise)
+[Fri Dec 18 06:30:09 2026]
+localrule simulate:
+    jobid: 359
+"""
+
+
+def test_job_seconds_pairs_each_finish_with_its_own_start():
+    jobs = pipeline_time.job_seconds(LOG.splitlines())
+    assert jobs == {"verify_run": [21.0], "simulate": [36.0], "summarise": [15.0]}
+
+
+def test_report_mode_prints_the_rules_and_refuses_a_missing_log(tmp_path):
+    log = tmp_path / "snakemake.log"
+    log.write_text(LOG)
+    r = subprocess.run([sys.executable, str(SCRIPT), "--report", str(log)], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert "job seconds: 72 in 3 jobs" in r.stdout and "simulate" in r.stdout
+    r = subprocess.run([sys.executable, str(SCRIPT), "--report", str(tmp_path / "none.log")],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "--report: no such log" in r.stderr
