@@ -62,6 +62,12 @@ class RelaxSettings:
         many, and so on; after ``MAX_HESSIANS`` Hessians, or when a preconditioned search
         stalls, plain L-BFGS takes the rest of the budget. Ordinary relaxations end before it.
     precondition_after, precondition_every : int
+    precondition_share : {"step", "run"}
+        How long the time loop keeps a factor: for the relaxations of one growth step (the
+        default), or for the whole run (a division clears it; checkpoints keep where it was
+        built). "run" is about 20 % faster at eta 8 (L = 10, 3 seeds) but amplifies round-off
+        about tenfold (the same run under another BLAS kernel set ends 1.7e-3 apart in h,
+        against 1.8e-4), so results move more from machine to machine.
     xtol_abs : float
         SubPlex only: absolute coordinate tolerance (the authors used 1e-5).
     """
@@ -77,6 +83,7 @@ class RelaxSettings:
     precondition: str = "auto"
     precondition_after: int = 150
     precondition_every: int = 200
+    precondition_share: str = "step"
 
 
 @dataclass(frozen=True)
@@ -267,9 +274,10 @@ def relax(model: EnergyModel, topo: Topology, rest_shape: np.ndarray, X0: np.nda
     """Minimise the energy from ``X0`` with the ``fixed`` vertices held in place.
 
     ``shared`` (``precondition: hessian`` only): a dict that carries the Hessian factor from
-    one relaxation to the next; the time loop passes one for the whole run (a division
-    clears it), and saves it in each checkpoint with :func:`shared_state`, so that a
-    resumed run rebuilds the same factor and repeats the same numbers.
+    one relaxation to the next; the time loop passes one per growth step, or with
+    ``precondition_share: run`` one for the whole run (a division clears it), which it saves
+    in each checkpoint with :func:`shared_state`, so that a resumed run rebuilds the same
+    factor and repeats the same numbers.
 
     Returns
     -------

@@ -641,8 +641,10 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
     if ckpt is not None:
         tissue, rng, area0, result, rest, previous, saved, factor = _load_checkpoint(ckpt)
         stepper.update(saved)
-        # the Hessian factor the relaxations shared (relax.precondition), rebuilt where it was built
-        shared = restore_shared(model.energy, tissue.topology, tissue.fixed, factor)
+        # the Hessian factor the relaxations shared (relax.precondition_share: run), rebuilt where
+        # it was built
+        shared = (restore_shared(model.energy, tissue.topology, tissue.fixed, factor)
+                  if model.relax.precondition_share == "run" else {})
         if rest is None:
             rest = tissue.rest_for(model.rest_frame)
         writer.drop_after(tissue.step - 1)
@@ -674,6 +676,8 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         dt = _step_size(model, stepper, A_T, target)
         extra, extra_s, rejected, failure, predicted, stop_message = 0, 0.0, 0, "", None, ""
         over_tolerance, hessians = 0, 0
+        if model.relax.precondition_share == "step":
+            shared = {}   # the step's relaxations (predictor, corrector) share a Hessian factor
         while True:
             kappa = noisy_rates(tissue.growth_rate, model.law.noise, draw, dt, model.law.noise_model)
             gstep = grow_tensor(geo.M, M0, geo.normal, geo.area, kappa, model.law, dt, exempt)

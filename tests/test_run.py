@@ -54,8 +54,10 @@ def test_complete_folder_is_refused(tmp_path):
         simulate(sc, tmp_path / "r")
 
 
-@pytest.mark.parametrize("relax_keys", [{}, {"precondition": "hessian", "precondition_after": 0}],
-                         ids=["plain", "preconditioned"])
+@pytest.mark.parametrize("relax_keys", [{}, {"precondition": "hessian", "precondition_after": 0},
+                                        {"precondition": "hessian", "precondition_after": 0,
+                                         "precondition_share": "run"}],
+                         ids=["plain", "preconditioned", "factor-kept-for-the-run"])
 def test_resume_after_sigkill_gives_identical_numbers(tmp_path, relax_keys):
     # long enough that the kill, right after the first checkpoint, always lands mid-run; the
     # preconditioned case builds Hessians in every relaxation and shares them within a step
