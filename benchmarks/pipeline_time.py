@@ -15,6 +15,7 @@ import argparse
 import datetime as dt
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -109,9 +110,10 @@ def main() -> int:
     print(report(log, wall, clone / "results", (load0, os.getloadavg()[0])))
     if rc != 0:
         print(f"snakemake failed (rc {rc}); its log: {log}")
-    print(f"clone: {clone}" if args.keep or rc != 0 else "")
-    if not args.keep and rc == 0:
-        subprocess.run(["rm", "-rf", str(work)], check=False)
+    if args.keep or rc != 0:
+        print(f"clone: {clone}")
+    else:
+        shutil.rmtree(work, ignore_errors=True)
     return rc
 
 

@@ -186,7 +186,7 @@ def _relax_lbfgs(model, topo, rest_shape, X0, free, settings, shared=None):
             continue
         # a hard relaxation: continue from here with the local Hessian as H0
         X[free] = x.reshape(-1, 3)
-        evaluations += _build_factor(model, topo, rest_shape, X, free, cache)
+        evaluations += _build_factor(model, topo, rest_shape, X, free, cache, cache.get("shift", 0.0))
         precondition = cache["solve"]
         hessians += 1
         budget = settings.precondition_every * 2 ** (hessians - 1)
@@ -195,13 +195,12 @@ def _relax_lbfgs(model, topo, rest_shape, X0, free, settings, shared=None):
     return X, r, hessians, time.perf_counter() - t0
 
 
-def _build_factor(model, topo, rest_shape, X, free, cache: dict) -> int:
+def _build_factor(model, topo, rest_shape, X, free, cache: dict, first_shift: float) -> int:
     """Factor the shifted finite-difference Hessian at ``X`` into ``cache`` ("solve" is None
-    if no shift makes it positive definite); returns the gradient evaluations it cost. The
-    cache also keeps where it was built ("origin"), so that :func:`restore_shared` can
-    rebuild the same factor."""
+    if no shift makes it positive definite), trying ``first_shift`` first after none; returns
+    the gradient evaluations it cost. The cache also keeps where it was built ("origin"), so
+    that :func:`restore_shared` can rebuild the same factor."""
     p = _plan(topo, free)
-    first_shift = cache.get("shift", 0.0)
     H = hessian.finite_difference(lambda Y: model.evaluate(Y, topo, rest_shape, grad=True).grad, X, p)
     cache.update(topo=topo, free=free.tobytes(), origin=(X.copy(), rest_shape, first_shift))
     try:
@@ -242,10 +241,7 @@ def restore_shared(model: EnergyModel, topo: Topology, fixed: np.ndarray, state)
             from .energy import RestShape
 
             rest = RestShape(rest, np.asarray(state["factor_rest_normal"]))
-        first = float(state["factor_first_shift"])
-        if first > 0:
-            shared["shift"] = first
-        _build_factor(model, topo, rest, X, free, shared)
+        _build_factor(model, topo, rest, X, free, shared, float(state["factor_first_shift"]))
     shift = float(state["factor_shift"])
     if np.isfinite(shift):
         shared["shift"] = shift

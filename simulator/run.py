@@ -758,8 +758,9 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         stepper["profile"] = _relax_profile(model, tissue, rest, X0, result)
         if step % checkpoint_every == 0:
             writer.flush(step - 1)
+            # a per-step factor is not carried over a step boundary: nothing of it to keep
             _save_checkpoint(writer.parts / "checkpoint.npz", tissue, rng, area0, result, rest, previous, stepper,
-                             shared)
+                             shared if model.relax.precondition_share == "run" else None)
     bar.close(tissue.step, A_T)
     writer.flush(tissue.step)
     writer.consolidate(out)
