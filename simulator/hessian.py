@@ -215,3 +215,36 @@ def factor_positive(H: sp.spmatrix, first_shift: float = 0.0) -> Factor:
         if n_neg == 0:
             return Factor(lu.solve, shift, negative)
     raise ValueError("no diagonal shift makes the Hessian positive definite")
+
+
+def lowest_modes(H: sp.spmatrix, k: int = 1, factor: Factor | None = None):
+    """The ``k`` smallest eigenvalues of the symmetric ``H`` and their unit eigenvectors.
+
+    Lanczos (ARPACK) on ``(H + s I)^-1`` with the positive factorisation of
+    :func:`factor_positive` (``s`` its shift): the smallest eigenvalues of ``H`` are the largest
+    of that inverse and well separated from the rest, so a few tens of solves suffice at any
+    size. The start vector is fixed (all ones), so the result is deterministic.
+
+    Parameters
+    ----------
+    H : sparse matrix (n, n), symmetric
+    k : int
+        1 <= k < n.
+    factor : Factor, optional
+        ``factor_positive(H)`` when already at hand.
+
+    Returns
+    -------
+    eigenvalues : ndarray (k,)
+        Ascending.
+    vectors : ndarray (n, k)
+    """
+    n = H.shape[0]
+    if not 1 <= k < n:
+        raise ValueError(f"k must be in [1, {n - 1}] for a {n} x {n} matrix, got {k}")
+    f = factor if factor is not None else factor_positive(H)
+    inverse = spl.LinearOperator((n, n), matvec=f.solve, dtype=float)
+    mu, V = spl.eigsh(inverse, k=k, which="LA", tol=1e-10, v0=np.ones(n), maxiter=100 * n)
+    lam = 1.0 / mu - f.shift
+    order = np.argsort(lam)
+    return lam[order], V[:, order]

@@ -360,3 +360,87 @@ def _finish(model, topo, rest_shape, X, free, settings, status, iterations, eval
         converged, status = True, f"{status}_AT_FLOOR"
     return RelaxResult(X, terms.total, gnorm, iterations, evaluations, seconds, status, bool(converged),
                        worst)
+
+
+NEGATIVE_CURVATURE = 1e-6   # a relaxed state is a saddle when its lowest Hessian eigenvalue is below
+                            # -NEGATIVE_CURVATURE x the mean |diagonal| (finite-difference noise is ~1e-9 of it)
+
+
+@dataclass(frozen=True)
+class MinimumCheck:
+    """What :func:`escape_saddle` found and did.
+
+    Attributes
+    ----------
+    lowest_start, lowest_end : float
+        Lowest eigenvalue of the finite-difference Hessian at the given state and at the
+        returned one.
+    negative_start : int
+        Negative eigenvalues at the given state (the LDL^T inertia).
+    escapes : int
+        Steps taken along a negative-curvature mode, each followed by a relaxation.
+    energy_drop : float
+        Energy of the returned state minus that of the given one (<= 0).
+    max_move : float
+        Largest vertex displacement between the two.
+    evaluations : int
+        Gradient evaluations spent: Hessians, line searches and relaxations.
+    """
+
+    lowest_start: float
+    lowest_end: float
+    negative_start: int
+    escapes: int
+    energy_drop: float
+    max_move: float
+    evaluations: int
+
+
+def escape_saddle(model: EnergyModel, topo: Topology, rest_shape, X: np.ndarray, fixed: np.ndarray,
+                  settings: RelaxSettings = RelaxSettings(), max_escapes: int = 8):
+    """Turn a relaxed state that is a saddle into a local minimum of the same energy.
+
+    A relaxation stops on the force criterion alone, so it can end at a saddle (the symmetric
+    relaxed dome is one at L = 3 to 10). While the finite-difference Hessian at ``X`` has an
+    eigenvalue below ``-NEGATIVE_CURVATURE`` x its mean |diagonal|, step along that
+    eigenvector (the side of non-increasing energy, the step doubled from 1e-3 while the
+    energy falls) and relax again with ``settings``.
+
+    Returns
+    -------
+    X : ndarray (n_vertices, 3)
+        The state reached (``X`` itself when it already was a minimum).
+    result : RelaxResult or None
+        The last relaxation (None when no escape was needed).
+    check : MinimumCheck
+    """
+    free = ~np.asarray(fixed, dtype=bool)
+    p = _plan(topo, free)
+    energy = lambda Y: model.evaluate(Y, topo, rest_shape, grad=False).total
+    X0, E0 = X, energy(X)
+    evaluations, escapes, result, first = 0, 0, None, None
+    while True:
+        H = hessian.finite_difference(lambda Y: model.evaluate(Y, topo, rest_shape, grad=True).grad, X, p)
+        evaluations += p.evaluations
+        factor = hessian.factor_positive(H)
+        lam, V = hessian.lowest_modes(H, 1, factor)
+        if first is None:
+            first = (float(lam[0]), factor.negative_pivots)
+        if lam[0] >= -NEGATIVE_CURVATURE * float(np.abs(H.diagonal()).mean()) or escapes >= max_escapes:
+            break
+        d = np.zeros_like(X)
+        d[free] = V[:, 0].reshape(-1, 3)
+        g = model.evaluate(X, topo, rest_shape, grad=True).grad
+        if np.sum(g * d) > 0:
+            d = -d
+        E, step = energy(X), 1e-3
+        while step < 1.0 and energy(X + 2 * step * d) < energy(X + step * d):
+            step *= 2
+            evaluations += 1
+        result = relax(model, topo, rest_shape, X + step * d, fixed, settings)
+        evaluations += result.evaluations + 2
+        if not result.converged or result.energy > E:
+            break
+        X, escapes = result.vertices, escapes + 1
+    return X, result, MinimumCheck(first[0], float(lam[0]), first[1], escapes, float(energy(X) - E0),
+                                   float(np.linalg.norm(X - X0, axis=1).max()), evaluations)

@@ -175,3 +175,57 @@ def test_shared_factor_is_dropped_for_another_topology(dome4, perturbed_dome4):
     twin = Topology(t.n_vertices, t.offsets.copy(), t.indices.copy())
     r = relax(model, twin, dome4.rest_shape, perturbed_dome4, dome4.fixed, s, shared)
     assert r.hessians >= 1 and shared["topo"] is twin
+
+
+def test_lowest_modes_match_the_dense_spectrum():
+    B = sp.random(40, 40, density=0.1, random_state=7)
+    spd = (B @ B.T + sp.identity(40)).tocsc()
+    indefinite = (spd - sp.diags([spd[0, 0] + 1.0] + [0.0] * 39)).tocsc()
+    dense = np.linalg.eigvalsh(indefinite.toarray())
+    lam, V = hessian.lowest_modes(indefinite, 3)
+    assert lam[0] < 0
+    assert np.allclose(lam, dense[:3], rtol=1e-9, atol=1e-12)
+    assert np.abs(indefinite @ V - V * lam).max() < 1e-8
+    assert np.allclose(np.linalg.norm(V, axis=0), 1.0)
+    with pytest.raises(ValueError, match="k must be in"):
+        hessian.lowest_modes(indefinite, 40)
+
+
+def _relaxed_default_dome(L):
+    from simulator import run
+    from simulator.scene import validate
+
+    q = -max(1, round(3 * (L - 1) / 9))
+    scene = validate({"lattice": {"rings": L}, "primordium": {"axial": [q, -q + 1]}})
+    model = run.model_from_scene(scene)
+    tissue = run.initial_tissue(scene)
+    rest = tissue.rest_for(model.rest_frame)
+    res = relax(model.energy, tissue.topology, rest, tissue.vertices, tissue.fixed, model.relax)
+    return model, tissue, rest, res
+
+
+def _dense_lowest(model, tissue, rest, X):
+    grad = lambda Y: model.energy.evaluate(Y, tissue.topology, rest, grad=True).grad
+    H = _dense_fd(grad, X, ~tissue.fixed)
+    return np.linalg.eigvalsh(H)[0], np.abs(np.diag(H)).mean()
+
+
+def test_escape_saddle_turns_the_relaxed_symmetric_dome_into_a_minimum():
+    from simulator.relax import NEGATIVE_CURVATURE, escape_saddle
+
+    model, tissue, rest, res = _relaxed_default_dome(4)
+    # the force criterion alone stops the relaxation of the symmetric dome at a saddle
+    lowest, scale = _dense_lowest(model, tissue, rest, res.vertices)
+    assert res.converged and lowest < -1e-3 * scale
+    X, last, check = escape_saddle(model.energy, tissue.topology, rest, res.vertices, tissue.fixed, model.relax)
+    assert check.escapes >= 1 and check.negative_start >= 1
+    assert check.lowest_start == pytest.approx(lowest, rel=1e-4)
+    after, scale = _dense_lowest(model, tissue, rest, X)
+    assert after > -NEGATIVE_CURVATURE * scale and check.lowest_end == pytest.approx(after, rel=1e-3, abs=1e-9)
+    assert last.converged and last.grad_norm < model.relax.gtol
+    E = lambda Y: model.energy.evaluate(Y, tissue.topology, rest, grad=False).total
+    assert check.energy_drop == pytest.approx(E(X) - E(res.vertices)) and check.energy_drop < 0
+    assert check.max_move == pytest.approx(np.linalg.norm(X - res.vertices, axis=1).max())
+    # a minimum is left as it is
+    again, none, second = escape_saddle(model.energy, tissue.topology, rest, X, tissue.fixed, model.relax)
+    assert none is None and second.escapes == 0 and np.array_equal(again, X) and second.energy_drop == 0
