@@ -82,11 +82,15 @@ class Plan:
         pairs of the pattern their gradient difference fills.
     free : ndarray of bool (n_vertices,)
     colours : int
+    assembly : tuple
+        Where each gradient difference lands in the symmetrised CSC matrix (see
+        :func:`_assembly`), so that :func:`finite_difference` fills it without sorting.
     """
 
     groups: list
     free: np.ndarray
     colours: int
+    assembly: tuple = ()
 
     @property
     def evaluations(self) -> int:
@@ -108,7 +112,36 @@ def plan(topo: Topology, fixed: np.ndarray) -> Plan:
         sub = csc[:, vs].tocoo()
         keep = free[sub.row]
         groups.append((vs, sub.row[keep], vs[sub.col[keep]]))
-    return Plan(groups, free, int(colour.max()) + 1)
+    return Plan(groups, free, int(colour.max()) + 1, _assembly(groups, free))
+
+
+def _assembly(groups, free):
+    """The symmetrised Hessian's CSC structure and, for every value the finite differences
+    produce (in their order: colour, perturbed coordinate d, gradient coordinate e), its place
+    in that structure and the place of its transpose. Every (row, column) pair comes from one
+    colour only (the colouring's guarantee), so no value is summed with another."""
+    dof = -np.ones(len(free), np.int64)
+    dof[free] = np.arange(int(free.sum()))
+    rows, cols = [], []
+    for vs, r, c in groups:
+        for d in range(3):
+            for e in range(3):
+                rows.append(3 * dof[r] + e)
+                cols.append(3 * dof[c] + d)
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    n = 3 * int(free.sum())
+    order = np.lexsort((rows, cols))            # column-major: the CSC order
+    key = cols[order] * n + rows[order]
+    if np.any(np.diff(key) == 0):
+        raise AssertionError("a Hessian entry is filled twice: the colouring is not valid")
+    place = np.empty_like(order)
+    place[order] = np.arange(len(order))
+    mirrored = rows[order] * n + cols[order]   # the key of each entry's transpose
+    transpose = np.minimum(np.searchsorted(key, mirrored), len(key) - 1)
+    if not np.array_equal(key[transpose], mirrored):
+        raise AssertionError("the Hessian pattern is not symmetric")
+    indptr = np.searchsorted(cols[order], np.arange(n + 1))
+    return rows[order], indptr, place, transpose, n
 
 
 def finite_difference(gradient, X: np.ndarray, p: Plan, step: float = 1e-6) -> sp.csc_matrix:
@@ -129,21 +162,25 @@ def finite_difference(gradient, X: np.ndarray, p: Plan, step: float = 1e-6) -> s
         (3 n_free, 3 n_free), free vertices in index order, coordinates interleaved.
     """
     g0 = gradient(X)
-    dof = -np.ones(len(X), np.int64)
-    dof[p.free] = np.arange(int(p.free.sum()))
-    rows, cols, vals = [], [], []
+    indices, indptr, place, transpose, n = p.assembly or _assembly(p.groups, p.free)
+    vals, Xp = [], X.copy()
     for vs, r, c in p.groups:
         for d in range(3):
-            Xp = X.copy()
-            Xp[vs, d] += step
+            column = Xp[vs, d]
+            Xp[vs, d] = column + step
             dg = (gradient(Xp) - g0) / step
-            for e in range(3):
-                rows.append(3 * dof[r] + e)
-                cols.append(3 * dof[c] + d)
-                vals.append(dg[r, e])
-    n = 3 * int(p.free.sum())
-    H = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
-    return (0.5 * (H + H.T)).tocsc()
+            Xp[vs, d] = column
+            vals.append(dg[r].T.ravel())   # e = 0, 1, 2 in turn
+    v = np.empty(len(place))
+    v[place] = np.concatenate(vals)
+    total = v + v[transpose]
+    data = 0.5 * total
+    keep = total != 0    # an exact zero sum is no entry, as in scipy's sum of H and its transpose
+    if keep.all():
+        return sp.csc_matrix((data, indices, indptr), shape=(n, n))
+    column = np.repeat(np.arange(n), np.diff(indptr))
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(column[keep], minlength=n))])
+    return sp.csc_matrix((data[keep], indices[keep], indptr), shape=(n, n))
 
 
 @dataclass(frozen=True)
@@ -203,8 +240,10 @@ def factor_positive(H: sp.spmatrix, first_shift: float = 0.0) -> Factor:
     if first_shift > 0:
         ladder = [first_shift] + [x for x in ladder if x > first_shift]
     for shift in [0.0] + ladder:
+        # H + 0 I is H itself when H holds no explicit zero (finite_difference keeps none)
+        shifted = H if shift == 0.0 and np.all(H.data != 0) else (H + shift * eye).tocsc()
         try:
-            lu, pivots = _ldl_pivots((H + shift * eye).tocsc())
+            lu, pivots = _ldl_pivots(shifted)
         except RuntimeError:   # exactly singular
             continue
         if pivots is None:     # SuperLU pivoted off the diagonal: no inertia to read

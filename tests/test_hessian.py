@@ -229,3 +229,48 @@ def test_escape_saddle_turns_the_relaxed_symmetric_dome_into_a_minimum():
     # a minimum is left as it is
     again, none, second = escape_saddle(model.energy, tissue.topology, rest, X, tissue.fixed, model.relax)
     assert none is None and second.escapes == 0 and np.array_equal(again, X) and second.energy_drop == 0
+
+
+def _scipy_symmetrised(gradient, X, p, step=1e-6):
+    """finite_difference as it was first written: COO values, then scipy's (H + H^T) / 2."""
+    g0 = gradient(X)
+    dof = -np.ones(len(X), np.int64)
+    dof[p.free] = np.arange(int(p.free.sum()))
+    rows, cols, vals = [], [], []
+    for vs, r, c in p.groups:
+        for d in range(3):
+            Xp = X.copy()
+            Xp[vs, d] += step
+            dg = (gradient(Xp) - g0) / step
+            for e in range(3):
+                rows.append(3 * dof[r] + e)
+                cols.append(3 * dof[c] + d)
+                vals.append(dg[r, e])
+    n = 3 * int(p.free.sum())
+    H = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+    return (0.5 * (H + H.T)).tocsc()
+
+
+def test_precomputed_assembly_gives_scipys_symmetrised_hessian_bit_for_bit(dome4, perturbed_dome4):
+    # the relaxations' numbers depend on every bit of the factor's input
+    model = make_model()
+    grad = lambda Y: model.evaluate(Y, dome4.topology, dome4.rest_shape, grad=True).grad
+    plan = hessian.plan(dome4.topology, dome4.fixed)
+    A = _scipy_symmetrised(grad, perturbed_dome4, plan)
+    B = hessian.finite_difference(grad, perturbed_dome4, plan)
+    for k in ("indptr", "indices", "data"):
+        assert np.array_equal(getattr(A, k), getattr(B, k)), k
+    # exact zero sums are no entries in either (a gradient blind to some coordinates)
+    blind = lambda Y: grad(Y) * np.array([1.0, 1.0, 0.0])
+    A, B = _scipy_symmetrised(blind, perturbed_dome4, plan), hessian.finite_difference(blind, perturbed_dome4, plan)
+    assert A.nnz < plan.assembly[2].size
+    for k in ("indptr", "indices", "data"):
+        assert np.array_equal(getattr(A, k), getattr(B, k)), k
+    # and factor_positive's unshifted factor is the one of H + 0 I, which it no longer forms
+    H = hessian.finite_difference(grad, perturbed_dome4, plan)
+    eye = sp.identity(H.shape[0], format="csc")
+    M = (H + (1.0 - min(0.0, np.linalg.eigvalsh(H.toarray())[0])) * eye).tocsc()
+    f = hessian.factor_positive(M)
+    ref = hessian._ldl_pivots((M + 0.0 * eye).tocsc())[0]
+    v = np.random.default_rng(1).normal(size=M.shape[0])
+    assert f.shift == 0.0 and np.array_equal(f.solve(v), ref.solve(v))
