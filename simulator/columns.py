@@ -202,6 +202,11 @@ COLUMNS: tuple[Column, ...] = (
     _c("over_tolerance", BOOLEAN, "1 if the growth step from this step was taken at the smallest admissible dt "
        "(growth.dt / 64) although Heun's error estimate still exceeded growth.max_error, else 0",
        *_TISSUE_SUMMARY),
+    _c("saddle_escapes", COUNT, "steps taken along a negative-curvature mode from this relaxed state, each "
+       "followed by a relaxation, to reach a minimum (relax.saddle_escape; 0 when it is off or when the "
+       "state was a minimum)", *_TISSUE_SUMMARY),
+    _c("lowest_eigenvalue", STRESS, "lowest eigenvalue of the finite-difference Hessian of the energy at this "
+       "relaxed state, after any escape (relax.saddle_escape; NaN where it was not checked)", *_TISSUE_SUMMARY),
     _c("locked_primordium", DIMENSIONLESS, "fraction of the primordium cells whose rest shape does not grow "
        "in either direction (locked by the positive part)", *_LOCKED),
     _c("locked_boundary", DIMENSIONLESS, "fraction of the boundary cells that are locked", *_LOCKED),

@@ -68,6 +68,10 @@ class RelaxSettings:
         built). "run" is about 20 % faster at eta 8 (L = 10, 3 seeds) but amplifies round-off
         about tenfold (the same run under another BLAS kernel set ends 1.7e-3 apart in h,
         against 1.8e-4), so results move more from machine to machine.
+    saddle_escape : {"none", "initial", "every"}
+        Which relaxed states of a run :func:`escape_saddle` checks for negative curvature and
+        moves to a minimum (the time loop, :mod:`simulator.run`): none; the relaxed initial dome
+        (a saddle at L = 3 to 10); or every recorded state (a Hessian per step, ~+60 % time).
     xtol_abs : float
         SubPlex only: absolute coordinate tolerance (the authors used 1e-5).
     """
@@ -84,6 +88,7 @@ class RelaxSettings:
     precondition_after: int = 150
     precondition_every: int = 200
     precondition_share: str = "step"
+    saddle_escape: str = "none"
 
 
 @dataclass(frozen=True)
@@ -411,7 +416,7 @@ def escape_saddle(model: EnergyModel, topo: Topology, rest_shape, X: np.ndarray,
     X : ndarray (n_vertices, 3)
         The state reached (``X`` itself when it already was a minimum).
     result : RelaxResult or None
-        The last relaxation (None when no escape was needed).
+        The relaxation that reached ``X`` (None when no escape was taken).
     check : MinimumCheck
     """
     free = ~np.asarray(fixed, dtype=bool)
@@ -437,10 +442,10 @@ def escape_saddle(model: EnergyModel, topo: Topology, rest_shape, X: np.ndarray,
         while step < 1.0 and energy(X + 2 * step * d) < energy(X + step * d):
             step *= 2
             evaluations += 1
-        result = relax(model, topo, rest_shape, X + step * d, fixed, settings)
-        evaluations += result.evaluations + 2
-        if not result.converged or result.energy > E:
-            break
-        X, escapes = result.vertices, escapes + 1
+        trial = relax(model, topo, rest_shape, X + step * d, fixed, settings)
+        evaluations += trial.evaluations + 2
+        if not trial.converged or trial.energy > E:
+            break   # keep the state reached so far (checked above), said by lowest_end
+        X, result, escapes = trial.vertices, trial, escapes + 1
     return X, result, MinimumCheck(first[0], float(lam[0]), first[1], escapes, float(energy(X) - E0),
                                    float(np.linalg.norm(X - X0, axis=1).max()), evaluations)

@@ -14,6 +14,7 @@ continues from the last checkpoint with identical numbers.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import math
@@ -27,7 +28,7 @@ import numpy as np
 from . import __version__, division, geometry, io, lattice, measure
 from .energy import EnergyModel
 from .growth import GrowthLaw, feedback_exempt_cells, grow_tensor, noise_draw, noisy_rates
-from .relax import RelaxResult, RelaxSettings, relax, restore_shared, shared_state
+from .relax import RelaxResult, RelaxSettings, escape_saddle, relax, restore_shared, shared_state
 from .scene import Scene
 from .tissue import BOUNDARY, MERISTEM, PRIMORDIUM, Tissue, Topology
 
@@ -255,6 +256,25 @@ def _load_checkpoint(path: Path):
     stepper = json.loads(str(z["stepper"])) if "stepper" in z.files else {}
     factor = {k: z[k] for k in z.files if k.startswith("factor_")}
     return tissue, rng, float(z["initial_area_total"]), result, rest, previous, stepper, factor
+
+
+def _to_minimum(model: Model, tissue: Tissue, rest, result: RelaxResult):
+    """``relax.saddle_escape``: the relaxed state moved off a saddle to a minimum
+    (:func:`simulator.relax.escape_saddle`), with the check's cost added to the result.
+
+    Returns the result at the state reached and (escapes, lowest Hessian eigenvalue there)."""
+    t0 = time.perf_counter()
+    X, last, check = escape_saddle(model.energy, tissue.topology, rest, result.vertices, tissue.fixed, model.relax)
+    base = result if last is None else last
+    merged = dataclasses.replace(
+        base, vertices=X, evaluations=result.evaluations + check.evaluations,
+        iterations=result.iterations + (0 if last is None else last.iterations),
+        seconds=result.seconds + time.perf_counter() - t0, hessians=result.hessians + (0 if last is None else last.hessians))
+    if check.escapes:
+        _LOG.info("step %d: relaxed state was a saddle (lowest Hessian eigenvalue %.3g); %d escape(s), "
+                  "energy %.3g, largest move %.3g", tissue.step, check.lowest_start, check.escapes,
+                  check.energy_drop, check.max_move)
+    return merged, (check.escapes, check.lowest_end)
 
 
 def _best_start(model: Model, topo: Topology, rest, candidates) -> np.ndarray:
@@ -655,6 +675,8 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         rest = tissue.rest_for(model.rest_frame)
         result = relax(model.energy, tissue.topology, rest, tissue.vertices, tissue.fixed, model.relax)
         check_tissue(tissue, result, 0)
+        if model.relax.saddle_escape != "none":
+            result, stepper["minimum"] = _to_minimum(model, tissue, rest, result)
         tissue = tissue.with_(vertices=result.vertices)
         area = geometry._norm(geometry.vector_area(tissue.vertices, tissue.topology))
         tissue = tissue.with_(initial_area=area)
@@ -720,6 +742,11 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
         trow["dt"] = np.array([float("nan") if done else dt])
         trow["rejected_steps"] = np.array([rejected])
         trow["over_tolerance"] = np.array([over_tolerance])
+        # (escapes, lowest Hessian eigenvalue) of this relaxed state (relax.saddle_escape), kept in
+        # the stepper so that a resumed run writes the same row
+        escapes, lowest = stepper.get("minimum", (0, float("nan")))
+        trow["saddle_escapes"] = np.array([int(escapes)])
+        trow["lowest_eigenvalue"] = np.array([float(lowest)])
         trow.update(locked_fractions(tissue, gstep.locked))
         trow.update({k: np.array([v]) for k, v in relax_profile(stepper.get("profile"), terms).items()})
         writer.add("tissue", trow)
@@ -753,8 +780,13 @@ def _loop(scene, out, meta, ckpt, progress, checkpoint_every):
                 _record_shape(writer, tissue)  # the last good shape, for the figures
             writer.flush(step - 1)
             raise
+        minimum = (0, float("nan"))
+        if model.relax.saddle_escape == "every":
+            result, minimum = _to_minimum(model, tissue.with_(step=step), rest, result)
         tissue = tissue.with_(vertices=result.vertices, step=step, time=tissue.time + dt)
         stepper = _next_step(model, stepper, dt, error, A_T)
+        if model.relax.saddle_escape != "none":
+            stepper["minimum"] = minimum
         stepper["profile"] = _relax_profile(model, tissue, rest, X0, result)
         if step % checkpoint_every == 0:
             writer.flush(step - 1)

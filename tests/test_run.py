@@ -56,8 +56,9 @@ def test_complete_folder_is_refused(tmp_path):
 
 @pytest.mark.parametrize("relax_keys", [{}, {"precondition": "hessian", "precondition_after": 0},
                                         {"precondition": "hessian", "precondition_after": 0,
-                                         "precondition_share": "run"}],
-                         ids=["plain", "preconditioned", "factor-kept-for-the-run"])
+                                         "precondition_share": "run"},
+                                        {"saddle_escape": "every"}],
+                         ids=["plain", "preconditioned", "factor-kept-for-the-run", "saddle-escape-every"])
 def test_resume_after_sigkill_gives_identical_numbers(tmp_path, relax_keys):
     # long enough that the kill, right after the first checkpoint, always lands mid-run; the
     # preconditioned case builds Hessians in every relaxation and shares them within a step
@@ -81,6 +82,26 @@ def test_resume_after_sigkill_gives_identical_numbers(tmp_path, relax_keys):
     for x, y in zip(_tables(ref), _tables(out)):
         pd.testing.assert_frame_equal(x, y)
     assert json.loads((out / "run.json").read_text())["status"] == "complete"
+
+
+def test_saddle_escape_moves_the_relaxed_states_to_minima(tmp_path):
+    from simulator.relax import NEGATIVE_CURVATURE
+
+    # the relaxed L = 4 dome of the default scene is a saddle (6 negative modes)
+    base = {"lattice": {"rings": 4}, "primordium": {"axial": [-1, 2]}, "growth": {"dt": 4.0},
+            "stop": {"area_total": None, "max_steps": 3}}
+    t = {mode: pd.read_parquet(simulate(validate({**base, "relax": {"saddle_escape": mode}}), tmp_path / mode)
+                               / "tissue.parquet") for mode in ("none", "initial", "every")}
+    assert (t["none"]["saddle_escapes"] == 0).all() and t["none"]["lowest_eigenvalue"].isna().all()
+    first = t["initial"].iloc[0]
+    assert first["saddle_escapes"] >= 1 and first["lowest_eigenvalue"] > -NEGATIVE_CURVATURE
+    assert first["energy_total"] < t["none"]["energy_total"].iloc[0]
+    assert first["evaluations"] > t["none"]["evaluations"].iloc[0]   # the check's cost is counted
+    assert t["initial"]["lowest_eigenvalue"].iloc[1:].isna().all()
+    # every recorded state checked, and a minimum (mean |diagonal| of the Hessian ~1 here)
+    assert t["every"]["lowest_eigenvalue"].notna().all()
+    assert (t["every"]["lowest_eigenvalue"] > -NEGATIVE_CURVATURE).all()
+    assert t["every"]["height"].iloc[0] == first["height"]
 
 
 def test_stopped_run_keeps_its_tables(tmp_path):

@@ -417,8 +417,15 @@ def test_junk_checkpoint_is_one_error_line(junk, tmp_path, capsys):
     if junk == "truncated":
         _truncate(ckpt, 0.6)
     elif junk == "bit_flip":                 # the zip members are CRC-checked on reading
+        # inside a member's data: a local header's date and time bytes are read by nobody
+        import zipfile
+
+        with zipfile.ZipFile(ckpt) as z:
+            member = max(z.infolist(), key=lambda i: i.compress_size)
         data = bytearray(ckpt.read_bytes())
-        data[len(data) // 3] ^= 0xFF
+        start = member.header_offset + 30 + int.from_bytes(data[member.header_offset + 26:member.header_offset + 28], "little") \
+            + int.from_bytes(data[member.header_offset + 28:member.header_offset + 30], "little")
+        data[start + member.compress_size // 2] ^= 0xFF
         ckpt.write_bytes(bytes(data))
     elif junk == "other_npz":                # a valid .npz that is not a checkpoint
         with open(ckpt, "wb") as fh:
