@@ -71,7 +71,8 @@ class RelaxSettings:
     saddle_escape : {"none", "initial", "every"}
         Which relaxed states of a run :func:`escape_saddle` checks for negative curvature and
         moves to a minimum (the time loop, :mod:`simulator.run`): none; the relaxed initial dome
-        (a saddle at L = 3 to 10); or every recorded state (a Hessian per step, ~+60 % time).
+        (a saddle at L = 3 to 10 for some jitter draws); or every recorded state (a Hessian per
+        step: +28-35 % time at L = 10, eta 8).
     xtol_abs : float
         SubPlex only: absolute coordinate tolerance (the authors used 1e-5).
     """
@@ -405,8 +406,8 @@ def escape_saddle(model: EnergyModel, topo: Topology, rest_shape, X: np.ndarray,
                   settings: RelaxSettings = RelaxSettings(), max_escapes: int = 8):
     """Turn a relaxed state that is a saddle into a local minimum of the same energy.
 
-    A relaxation stops on the force criterion alone, so it can end at a saddle (the symmetric
-    relaxed dome is one at L = 3 to 10). While the finite-difference Hessian at ``X`` has an
+    A relaxation stops on the force criterion alone, so it can end at a saddle (the relaxed
+    initial dome of the default scene is one at L = 3 to 10 under seed 1's jitter). While the finite-difference Hessian at ``X`` has an
     eigenvalue below ``-NEGATIVE_CURVATURE`` x its mean |diagonal|, step along that
     eigenvector (the side of non-increasing energy, the step doubled from 1e-3 while the
     energy falls) and relax again with ``settings``.
