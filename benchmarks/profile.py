@@ -2,6 +2,7 @@
 
     python benchmarks/profile.py RUN_DIR [RUN_DIR ...]        # runs already made
     python benchmarks/profile.py --simulate 10 20 40            # fresh runs of the paper scene, eta 8
+    python benchmarks/profile.py --phases 10 [--max-time T]     # where the seconds go, by function
 
 For every run it prints the distribution of energy evaluations per step (median, p90,
 max), the number of *hard* steps (more than simulator.analysis.HARD_FACTOR times the
@@ -81,13 +82,73 @@ def simulate_paper(L: int, out: Path) -> Path:
     return folder
 
 
+# where a relaxation's seconds go, by the function that spends them (cProfile's own time)
+PHASES = {"energy kernel": ("kernel.py", "energy_kernel"),
+          "sparse factorisation": ("~", "<built-in method scipy.sparse.linalg._dsolve._superlu.gstrf>"),
+          "factor solves": ("~", "<method 'solve' of 'SuperLU' objects>"),
+          "L-BFGS two-loop": ("lbfgs.py", "_first_loop", "_second_loop")}
+
+
+def phases(scene, folder: Path) -> dict:
+    """Run ``scene`` into ``folder`` under cProfile; the seconds (own time) and calls of each
+    of :data:`PHASES`, the rest, and the run's recorded evaluations."""
+    here = Path(__file__).resolve().parent
+    saved = sys.path[:]
+    # run as a script, this file's folder comes first on sys.path, and cProfile's
+    # "import profile" would find this file instead of the standard library's
+    sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != here]
+    try:
+        import cProfile
+        import pstats
+    finally:
+        sys.path[:] = saved
+
+    from simulator.run import simulate
+
+    prof = cProfile.Profile()
+    t0 = time.perf_counter()
+    prof.runcall(simulate, scene, folder, progress=False, keep_partial=True)
+    total = time.perf_counter() - t0
+    stats = pstats.Stats(prof).stats   # (file, line, name) -> (calls, primitive, tottime, cumtime, callers)
+    out = {"total_seconds": total}
+    spent = 0.0
+    for phase, (where, *names) in PHASES.items():
+        rows = [v for (f, _, n), v in stats.items() if n in names and (where == "~" or f.endswith(where))]
+        out[phase] = {"seconds": float(sum(r[2] for r in rows)), "calls": int(sum(r[0] for r in rows))}
+        spent += out[phase]["seconds"]
+    out["everything else"] = {"seconds": total - spent, "calls": 0}
+    t = pd.read_parquet(folder / "tissue.parquet")
+    out["recorded_evaluations"] = int(t["evaluations"].sum() + t["predictor_evaluations"].sum())
+    out["steps"] = int(len(t))
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="*", type=Path)
     ap.add_argument("--simulate", nargs="*", type=int, default=[], metavar="L")
+    ap.add_argument("--phases", nargs="*", type=int, default=[], metavar="L",
+                    help="profile a fresh paper-scene run at each L: seconds in the energy kernel, the "
+                         "sparse factorisations, the factor solves, the L-BFGS loops and the rest")
+    ap.add_argument("--max-time", type=float, default=None, help="with --phases: stop at this growth time")
     a = ap.parse_args()
     out = ROOT / "benchmarks/out"
     out.mkdir(parents=True, exist_ok=True)
+    if a.phases:
+        import tempfile
+
+        print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+        for L in a.phases:
+            with tempfile.TemporaryDirectory() as tmp:
+                r = phases(paper_scene(L, max_time=a.max_time), Path(tmp) / "run")
+            print(f"L = {L}: {r['steps']} steps, {r['total_seconds']:.1f} s under cProfile, "
+                  f"{r['recorded_evaluations']} evaluations recorded")
+            for phase in [*PHASES, "everything else"]:
+                p = r[phase]
+                calls = f", {p['calls']} calls ({1e3 * p['seconds'] / p['calls']:.3f} ms each)" if p["calls"] else ""
+                print(f"  {phase:22s} {p['seconds']:7.1f} s  {100 * p['seconds'] / r['total_seconds']:4.0f} %{calls}")
+        if not a.runs and not a.simulate:
+            return 0
     folders = list(a.runs)
     for L in a.simulate:
         t0 = time.perf_counter()
