@@ -6,7 +6,7 @@ A relaxation stops on the force criterion (max |dU/dx| < gtol) alone, so it can 
 saddle. This prints, for the relaxed initial dome of the default scene at each size, the
 negative eigenvalues of the finite-difference Hessian (LDL^T inertia) and the lowest one,
 and what :func:`simulator.relax.escape_saddle` changes to reach a minimum (energy, largest
-vertex move, dome height, cost). Then it runs the paper scene (eta 8, Heun dt 4, to A_T x
+vertex move, the dome's apex height, cost). Then it runs the paper scene (eta 8, Heun dt 4, to A_T x
 850/665; the paper_scene of ``benchmarks/profile.py``) and, at every relaxation of the time loop, takes the
 lowest Hessian eigenvalue at its start and at its end: how many relaxed states are saddles,
 and whether the hard relaxations (more than ``simulator.analysis.HARD_FACTOR`` x the median
@@ -128,7 +128,7 @@ def main() -> int:
         domes.append(r)
         print(f"  L = {L:2d} ({r['cells']} cells): {r['negative_modes']} negative modes, lowest {r['lowest_start']:.3g} "
               f"-> {r['lowest_end']:.3g} after {r['escapes']} escape(s); energy {r['energy_drop']:.3g}, "
-              f"largest move {r['max_move']:.3g}, height {100 * r['height_change']:+.4f} %; "
+              f"largest move {r['max_move']:.3g}, apex height {100 * r['height_change']:+.4f} %; "
               f"{r['escape_evaluations']} evaluations, {r['escape_seconds']:.2f} s")
     out = {"domes": domes}
     if not a.no_run:
