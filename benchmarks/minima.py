@@ -28,7 +28,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from simulator import analysis, hessian, relax as relax_module, run  # noqa: E402
+from simulator import analysis, relax as relax_module, run  # noqa: E402
 
 
 def paper_scene(L: int):
@@ -40,17 +40,6 @@ def paper_scene(L: int):
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module.paper_scene(L)
-
-
-def lowest_eigenvalue(model, topo, rest, X, fixed) -> tuple[float, int, float]:
-    """(lowest eigenvalue, count of negative ones, mean |diagonal|) of the finite-difference
-    Hessian at ``X``."""
-    free = ~np.asarray(fixed, dtype=bool)
-    p = relax_module._plan(topo, free)
-    H = hessian.finite_difference(lambda Y: model.evaluate(Y, topo, rest, grad=True).grad, X, p)
-    factor = hessian.factor_positive(H)
-    lam, _ = hessian.lowest_modes(H, 1, factor)
-    return float(lam[0]), int(factor.negative_pivots), float(np.abs(H.diagonal()).mean())
 
 
 def dome_row(L: int) -> dict:
@@ -79,8 +68,8 @@ def observe_run(L: int) -> list[dict]:
 
     def observed(model, topo, rest, X0, fixed, settings=relax_module.RelaxSettings(), shared=None):
         result = inner(model, topo, rest, X0, fixed, settings, shared)
-        start, _, scale = lowest_eigenvalue(model, topo, rest, X0, fixed)
-        end, negative, _ = lowest_eigenvalue(model, topo, rest, result.vertices, fixed)
+        start, _, _, scale, _ = relax_module.lowest_curvature(model, topo, rest, X0, fixed)
+        end, _, negative, _, _ = relax_module.lowest_curvature(model, topo, rest, result.vertices, fixed)
         rows.append({"evaluations": result.evaluations, "converged": result.converged, "lowest_start": start,
                      "lowest_end": end, "negative_end": negative, "scale": scale})
         return result

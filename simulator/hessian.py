@@ -90,7 +90,7 @@ class Plan:
     groups: list
     free: np.ndarray
     colours: int
-    assembly: tuple = ()
+    assembly: tuple
 
     @property
     def evaluations(self) -> int:
@@ -162,7 +162,7 @@ def finite_difference(gradient, X: np.ndarray, p: Plan, step: float = 1e-6) -> s
         (3 n_free, 3 n_free), free vertices in index order, coordinates interleaved.
     """
     g0 = gradient(X)
-    indices, indptr, place, transpose, n = p.assembly or _assembly(p.groups, p.free)
+    indices, indptr, place, transpose, n = p.assembly
     vals, Xp = [], X.copy()
     for vs, r, c in p.groups:
         for d in range(3):

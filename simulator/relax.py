@@ -402,15 +402,41 @@ class MinimumCheck:
     evaluations: int
 
 
+def lowest_curvature(model: EnergyModel, topo: Topology, rest_shape, X: np.ndarray, fixed: np.ndarray):
+    """The lowest eigenvalue of the finite-difference Hessian at ``X`` and its mode.
+
+    Returns
+    -------
+    lowest : float
+    mode : ndarray (n_vertices, 3)
+        The unit eigenvector on the free coordinates, zero on the fixed vertices.
+    negative : int
+        Negative eigenvalues (the LDL^T inertia).
+    scale : float
+        Mean |diagonal| of the Hessian, the unit of :data:`NEGATIVE_CURVATURE`.
+    evaluations : int
+        Gradient evaluations it cost.
+    """
+    free = ~np.asarray(fixed, dtype=bool)
+    p = _plan(topo, free)
+    H = hessian.finite_difference(lambda Y: model.evaluate(Y, topo, rest_shape, grad=True).grad, X, p)
+    factor = hessian.factor_positive(H)
+    lam, V = hessian.lowest_modes(H, 1, factor)
+    mode = np.zeros_like(X)
+    mode[free] = V[:, 0].reshape(-1, 3)
+    return float(lam[0]), mode, factor.negative_pivots, float(np.abs(H.diagonal()).mean()), p.evaluations
+
+
 def escape_saddle(model: EnergyModel, topo: Topology, rest_shape, X: np.ndarray, fixed: np.ndarray,
                   settings: RelaxSettings = RelaxSettings(), max_escapes: int = 8):
     """Turn a relaxed state that is a saddle into a local minimum of the same energy.
 
     A relaxation stops on the force criterion alone, so it can end at a saddle (the relaxed
-    initial dome of the default scene is one at L = 3 to 10 under seed 1's jitter). While the finite-difference Hessian at ``X`` has an
-    eigenvalue below ``-NEGATIVE_CURVATURE`` x its mean |diagonal|, step along that
-    eigenvector (the side of non-increasing energy, the step doubled from 1e-3 while the
-    energy falls) and relax again with ``settings``.
+    initial dome of the default scene is one at L = 3 to 10 under seed 1's jitter). While the
+    finite-difference Hessian at ``X`` has an eigenvalue below ``-NEGATIVE_CURVATURE`` x its
+    mean |diagonal| (:func:`lowest_curvature`), step along that eigenvector (the side of
+    non-increasing energy, the step doubled from 1e-3 while the energy falls) and relax again
+    with ``settings``.
 
     Returns
     -------
@@ -420,33 +446,31 @@ def escape_saddle(model: EnergyModel, topo: Topology, rest_shape, X: np.ndarray,
         The relaxation that reached ``X`` (None when no escape was taken).
     check : MinimumCheck
     """
-    free = ~np.asarray(fixed, dtype=bool)
-    p = _plan(topo, free)
     energy = lambda Y: model.evaluate(Y, topo, rest_shape, grad=False).total
     X0, E0 = X, energy(X)
-    evaluations, escapes, result, first = 0, 0, None, None
+    evaluations, escapes, result, first = 1, 0, None, None
     while True:
-        H = hessian.finite_difference(lambda Y: model.evaluate(Y, topo, rest_shape, grad=True).grad, X, p)
-        evaluations += p.evaluations
-        factor = hessian.factor_positive(H)
-        lam, V = hessian.lowest_modes(H, 1, factor)
+        lowest, d, negative, scale, cost = lowest_curvature(model, topo, rest_shape, X, fixed)
+        evaluations += cost
         if first is None:
-            first = (float(lam[0]), factor.negative_pivots)
-        if lam[0] >= -NEGATIVE_CURVATURE * float(np.abs(H.diagonal()).mean()) or escapes >= max_escapes:
+            first = (lowest, negative)
+        if lowest >= -NEGATIVE_CURVATURE * scale or escapes >= max_escapes:
             break
-        d = np.zeros_like(X)
-        d[free] = V[:, 0].reshape(-1, 3)
         g = model.evaluate(X, topo, rest_shape, grad=True).grad
         if np.sum(g * d) > 0:
             d = -d
-        E, step = energy(X), 1e-3
-        while step < 1.0 and energy(X + 2 * step * d) < energy(X + step * d):
-            step *= 2
+        E = E0 if result is None else result.energy
+        step, here, further = 1e-3, energy(X + 1e-3 * d), energy(X + 2e-3 * d)
+        evaluations += 3
+        while step < 1.0 and further < here:
+            step, here = 2 * step, further
+            further = energy(X + 2 * step * d)
             evaluations += 1
         trial = relax(model, topo, rest_shape, X + step * d, fixed, settings)
-        evaluations += trial.evaluations + 2
+        evaluations += trial.evaluations
         if not trial.converged or trial.energy > E:
             break   # keep the state reached so far (checked above), said by lowest_end
         X, result, escapes = trial.vertices, trial, escapes + 1
-    return X, result, MinimumCheck(first[0], float(lam[0]), first[1], escapes, float(energy(X) - E0),
+    return X, result, MinimumCheck(first[0], lowest, first[1], escapes,
+                                   float((E0 if result is None else result.energy) - E0),
                                    float(np.linalg.norm(X - X0, axis=1).max()), evaluations)
