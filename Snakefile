@@ -39,6 +39,22 @@ def _strict_configfiles():
 _strict_configfiles()
 
 
+def _one_reevaluation_timer():
+    """Snakemake 9's scheduler starts a new 1-s wake-up chain at every job's end and never stops
+    one: a third of a core on the full pipeline (workflow/reevaluation.py). Keep one."""
+    import importlib.util
+
+    from snakemake.scheduling import job_scheduler
+
+    spec = importlib.util.spec_from_file_location("reevaluation", f"{workflow.basedir}/workflow/reevaluation.py")
+    patch = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(patch)
+    patch.coalesce_reevaluations(job_scheduler.JobScheduler)
+
+
+_one_reevaluation_timer()
+
+
 include: "workflow/rules/common.smk"
 include: "workflow/rules/simulate.smk"
 include: "workflow/rules/analyse.smk"
