@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
-from scipy.optimize import curve_fit
 
 from .tissue import BOUNDARY, MERISTEM, PRIMORDIUM
 
@@ -70,6 +69,8 @@ def on_area_grid(summary: pd.DataFrame, grid: np.ndarray, columns: list[str]) ->
 
 def fit_exponential(t: np.ndarray, A: np.ndarray) -> tuple[float, float]:
     """Least-squares fit of ``A = A0 exp(k t)``; returns (A0, k)."""
+    from scipy.optimize import curve_fit   # here: importing it costs every per-run summary job ~0.3 s
+
     t = np.asarray(t, float)
     A = np.asarray(A, float)
     ok = np.isfinite(A) & (A > 0)

@@ -203,7 +203,11 @@ def write_table(path: Path, columns: dict | pa.Table, meta: dict[bytes, bytes] |
     table = _documented(table, _table_kind(path, merged))
     merged.update(_provenance_metadata(merged))
     table = table.replace_schema_metadata(merged)
-    _atomic_write(path, lambda tmp: pq.write_table(table, tmp, compression="zstd"))
+    # dictionary pages only where values repeat: on float columns (coordinates, energies) the
+    # writer builds a dictionary and abandons it, which made a run's cells table 2.5x slower to
+    # write and 20 % larger
+    encoded = [f.name for f in table.schema if not pa.types.is_floating(f.type)]
+    _atomic_write(path, lambda tmp: pq.write_table(table, tmp, compression="zstd", use_dictionary=encoded))
 
 
 def write_frame(path: Path, frame, meta: dict[bytes, bytes] | None = None) -> None:
