@@ -66,7 +66,31 @@ def relax_share(results: Path) -> tuple[float, float] | None:
     return float(d["relax_seconds"].sum()), float(d["wall_seconds"].sum())
 
 
-def report(log: Path, wall: float | None, results: Path | None, load: tuple[float, float] | None) -> str:
+def own_cpu_seconds(pid: int) -> float | None:
+    """CPU seconds (user + system) a running process has used itself, its children not counted
+    (``/proc/<pid>/stat`` fields 14 and 15); None when it cannot be read."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+def run_watched(cmd, cwd: Path, log: Path, every: float = 2.0) -> tuple[int, float | None]:
+    """Run ``cmd`` with its output into ``log``; return its exit code and the CPU seconds the
+    process used itself (read every ``every`` s while it runs: the last reading, so a lower
+    bound by at most ``every`` s of CPU)."""
+    cpu = None
+    with open(log, "w") as fh:
+        p = subprocess.Popen(cmd, cwd=cwd, stdout=fh, stderr=subprocess.STDOUT)
+        while p.poll() is None:
+            cpu = own_cpu_seconds(p.pid) or cpu
+            time.sleep(every)
+    return p.returncode, cpu
+
+
+def report(log: Path, wall: float | None, results: Path | None, load: tuple[float, float] | None,
+           snakemake_cpu: float | None = None) -> str:
     jobs = job_seconds(log.read_text().splitlines())
     total = sum(sum(v) for v in jobs.values())
     lines = []
@@ -75,6 +99,8 @@ def report(log: Path, wall: float | None, results: Path | None, load: tuple[floa
                      f"ratio {wall / TARGET_SECONDS:.2f} ({'met' if wall <= TARGET_SECONDS else 'NOT met'})")
     if load is not None:
         lines.append(f"load average (1 min): before {load[0]:.2f}, after {load[1]:.2f} on {os.cpu_count()} cores")
+    if snakemake_cpu is not None and wall:
+        lines.append(f"the snakemake process itself: {snakemake_cpu:.0f} CPU s ({snakemake_cpu / wall:.0%} of a core)")
     lines.append(f"job seconds: {total:.0f} in {sum(len(v) for v in jobs.values())} jobs"
                  + (f" ({total / wall:.2f} cores busy on average)" if wall else ""))
     for name, v in sorted(jobs.items(), key=lambda kv: -sum(kv[1]))[:8]:
@@ -104,10 +130,9 @@ def main() -> int:
     log = work / "snakemake.log"
     load0 = os.getloadavg()[0]
     t0 = time.perf_counter()
-    with open(log, "w") as fh:
-        rc = subprocess.run(["snakemake", "-j2", "all"], cwd=clone, stdout=fh, stderr=subprocess.STDOUT).returncode
+    rc, cpu = run_watched(["snakemake", "-j2", "all"], clone, log)
     wall = time.perf_counter() - t0
-    print(report(log, wall, clone / "results", (load0, os.getloadavg()[0])))
+    print(report(log, wall, clone / "results", (load0, os.getloadavg()[0]), cpu))
     if rc != 0:
         print(f"snakemake failed (rc {rc}); its log: {log}")
     if args.keep or rc != 0:

@@ -59,3 +59,20 @@ def test_report_mode_prints_the_rules_and_refuses_a_missing_log(tmp_path):
     r = subprocess.run([sys.executable, str(SCRIPT), "--report", str(tmp_path / "none.log")],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "--report: no such log" in r.stderr
+
+
+def test_run_watched_counts_the_process_own_cpu_not_its_childrens(tmp_path):
+    """A parent that busy-loops ~1 s and a child that busy-loops ~1.5 s: about 1 s is the parent's."""
+    code = ("import subprocess, sys, time\n"
+            "child = subprocess.Popen([sys.executable, '-c', "
+            "'import time\\nt = time.process_time()\\nwhile time.process_time() - t < 1.5: pass'])\n"
+            "t = time.process_time()\n"
+            "while time.process_time() - t < 1.0: pass\n"
+            "child.wait(); print('done')\n")
+    rc, cpu = pipeline_time.run_watched([sys.executable, "-c", code], tmp_path, tmp_path / "log", every=0.1)
+    assert rc == 0 and (tmp_path / "log").read_text().strip() == "done"
+    assert 0.9 <= cpu < 1.4
+
+
+def test_own_cpu_seconds_of_a_process_that_is_gone():
+    assert pipeline_time.own_cpu_seconds(2 ** 22 + 7) is None   # above Linux's largest pid_max
