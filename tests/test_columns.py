@@ -59,6 +59,21 @@ def test_region_is_labelled_by_name_beside_its_integer_code(tiny_run, table):
     assert set(d["region"]) == {0, 1, 2}
 
 
+def test_dictionary_pages_only_on_non_float_columns(tiny_run):
+    """io.write_table: float columns are written plain (a dictionary of unique floats is built
+    and abandoned, which cost time and space), integer and categorical ones dictionary-encoded."""
+    for t in io.TABLES:
+        meta = pq.ParquetFile(tiny_run / f"{t}.parquet").metadata
+        schema = pq.read_schema(tiny_run / f"{t}.parquet")
+        for i, name in enumerate(meta.schema.names):
+            encodings = meta.row_group(0).column(i).encodings
+            dictionary = any("DICTIONARY" in e for e in encodings)
+            kind = str(schema.field(name).type)
+            if kind == "bool":   # Parquet has no dictionary pages for booleans
+                continue
+            assert dictionary != (kind in ("double", "float")), (t, name, encodings)
+
+
 def test_region_categories_are_the_tissue_codes_in_order():
     assert columns.REGION_CATEGORIES == tuple(REGION_NAMES[k] for k in sorted(REGION_NAMES))
     assert columns.describe("region_name").categories == columns.REGION_CATEGORIES
