@@ -448,6 +448,7 @@ def escape_saddle(model: EnergyModel, topo: Topology, rest_shape, X: np.ndarray,
     """
     energy = lambda Y: model.evaluate(Y, topo, rest_shape, grad=False).total
     X0, E0 = X, energy(X)
+    E = E0   # the energy of the state reached so far
     evaluations, escapes, result, first = 1, 0, None, None
     while True:
         lowest, d, negative, scale, cost = lowest_curvature(model, topo, rest_shape, X, fixed)
@@ -459,7 +460,6 @@ def escape_saddle(model: EnergyModel, topo: Topology, rest_shape, X: np.ndarray,
         g = model.evaluate(X, topo, rest_shape, grad=True).grad
         if np.sum(g * d) > 0:
             d = -d
-        E = E0 if result is None else result.energy
         step, here, further = 1e-3, energy(X + 1e-3 * d), energy(X + 2e-3 * d)
         evaluations += 3
         while step < 1.0 and further < here:
@@ -470,7 +470,7 @@ def escape_saddle(model: EnergyModel, topo: Topology, rest_shape, X: np.ndarray,
         evaluations += trial.evaluations
         if not trial.converged or trial.energy > E:
             break   # keep the state reached so far (checked above), said by lowest_end
-        X, result, escapes = trial.vertices, trial, escapes + 1
+        X, result, escapes, E = trial.vertices, trial, escapes + 1, trial.energy
     return X, result, MinimumCheck(first[0], lowest, first[1], escapes,
-                                   float((E0 if result is None else result.energy) - E0),
+                                   float(E - E0),
                                    float(np.linalg.norm(X - X0, axis=1).max()), evaluations)
