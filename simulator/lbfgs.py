@@ -2,9 +2,12 @@
 
 Why not NLopt's LD_LBFGS (still selectable): at the paper's tissue size NLopt's own
 bookkeeping costs more per evaluation than our energy kernel, it cannot stop on the force
-criterion without an exception from inside the callback. Here the two-loop recursion is
-compiled (numba) and the line search is backtracking from the unit quasi-Newton step (which
-L-BFGS almost always accepts). Tried and not kept, both measured on the default scene at
+criterion without an exception from inside the callback. Here the two-loop recursion (with the
+step's slope and largest entry), the trial point, the finiteness check and the curvature-pair
+update are compiled passes (numba), one call each per iteration, and the line search is
+backtracking from the unit quasi-Newton step (which L-BFGS almost always accepts). Every sum
+runs in index order, as the separate passes did, so the fused ones give the same bits (L = 10
+relaxations replayed: identical states, 12-17 % less wall time). Tried and not kept, both measured on the default scene at
 L = 10: seeding each relaxation with the previous step's curvature pairs (no evaluations
 saved) and a graph-Laplacian initial Hessian (5 % fewer evaluations). The ``precondition``
 argument of :func:`minimize` takes the initial inverse Hessian; :mod:`simulator.relax` passes
@@ -38,25 +41,113 @@ def dot(a, b):
 
 
 @njit(cache=True)
-def _first_loop(g, S, Y, rho, order):
+def _first_loop(g, S, Y, rho, head, count):
+    """q = g through the newest-first half of the two-loop recursion; alpha per pair."""
+    size = S.shape[0]
+    n = g.size
     q = g.copy()
-    k = order.size
-    alpha = np.empty(k)
-    for j in range(k - 1, -1, -1):
-        i = order[j]
+    alpha = np.empty(count)
+    for j in range(count - 1, -1, -1):
+        i = (head - count + j) % size
         a = rho[i] * dot(S[i], q)
         alpha[j] = a
-        q -= a * Y[i]
+        for k in range(n):
+            q[k] -= a * Y[i, k]
     return q, alpha
 
 
 @njit(cache=True)
-def _second_loop(r, alpha, S, Y, rho, order):
-    for j in range(order.size):
-        i = order[j]
+def _second_loop(r, alpha, S, Y, rho, head, count, g):
+    """The oldest-first half, in place on ``r = H0 q``; returns ``d = -r``, ``d . g`` and
+    ``max |d|``."""
+    size = S.shape[0]
+    n = r.size
+    for j in range(count):
+        i = (head - count + j) % size
         b = rho[i] * dot(Y[i], r)
-        r += (alpha[j] - b) * S[i]
-    return -r
+        c = alpha[j] - b
+        for k in range(n):
+            r[k] += c * S[i, k]
+    dmax = 0.0
+    for k in range(n):
+        r[k] = -r[k]
+        v = abs(r[k])
+        if v > dmax:
+            dmax = v
+    return r, dot(r, g), dmax
+
+
+@njit(cache=True)
+def _scaled(q, rho_last, y):
+    """``q / (rho y . y)``: H0 = s'y / y'y, the usual scaling."""
+    den = rho_last * dot(y, y)
+    r = np.empty_like(q)
+    for k in range(q.size):
+        r[k] = q[k] / den
+    return r
+
+
+@njit(cache=True)
+def _plain_direction(g, S, Y, rho, head, count):
+    q, alpha = _first_loop(g, S, Y, rho, head, count)
+    last = (head - 1) % S.shape[0]
+    return _second_loop(_scaled(q, rho[last], Y[last]), alpha, S, Y, rho, head, count, g)
+
+
+@njit(cache=True)
+def _negated(v, g):
+    """``d = -v``, ``d . g``, ``max |d|``."""
+    d = np.empty_like(v)
+    dmax = 0.0
+    for k in range(v.size):
+        d[k] = -v[k]
+        a = abs(d[k])
+        if a > dmax:
+            dmax = a
+    return d, dot(d, g), dmax
+
+
+@njit(cache=True)
+def _trial(x, step, d):
+    xn = np.empty_like(x)
+    for k in range(x.size):
+        xn[k] = x[k] + step * d[k]
+    return xn
+
+
+@njit(cache=True)
+def _check(gn, d):
+    """Whether every entry of ``gn`` is finite, and ``gn . d``."""
+    for k in range(gn.size):
+        if not np.isfinite(gn[k]):
+            return False, np.nan
+    return True, dot(gn, d)
+
+
+@njit(cache=True)
+def _push(S, Y, rho, head, xn, x, gn, g):
+    """Store ``s = xn - x``, ``y = gn - g`` in slot ``head`` if ``s . y > 1e-12 y . y``
+    (positive curvature, which keeps H positive definite); returns whether it did and
+    ``max |gn|``."""
+    n = x.size
+    sy = 0.0
+    yy = 0.0
+    gmax = 0.0
+    for k in range(n):
+        s = xn[k] - x[k]
+        y = gn[k] - g[k]
+        sy += s * y
+        yy += y * y
+        a = abs(gn[k])
+        if a > gmax:
+            gmax = a
+    if not sy > 1e-12 * yy:
+        return False, gmax
+    for k in range(n):
+        S[head, k] = xn[k] - x[k]
+        Y[head, k] = gn[k] - g[k]
+    rho[head] = 1.0 / sy
+    return True, gmax
 
 
 @dataclass
@@ -77,33 +168,35 @@ class Memory:
         self.rho = np.zeros(self.size)
 
     def push(self, s: np.ndarray, y: np.ndarray) -> bool:
-        sy = dot(s, y)
-        if not sy > 1e-12 * dot(y, y) or self.size == 0:
-            return False   # no positive curvature along s: keep H positive definite
-        self.S[self.head], self.Y[self.head], self.rho[self.head] = s, y, 1.0 / sy
-        self.head = (self.head + 1) % self.size
-        self.count = min(self.count + 1, self.size)
-        return True
+        """Add the pair ``(s, y)``; False (and nothing stored) without positive curvature."""
+        return self.push_step(s, np.zeros_like(s), y, np.zeros_like(y))[0]
 
-    def order(self) -> np.ndarray:
-        """Slots oldest first."""
-        return (np.arange(self.head - self.count, self.head) % max(self.size, 1)).astype(np.int64)
+    def push_step(self, xn, x, gn, g) -> tuple[bool, float]:
+        """Add ``s = xn - x``, ``y = gn - g`` (one compiled pass); returns whether it was
+        kept and ``max |gn|``."""
+        if self.size == 0:
+            return False, float(np.abs(gn).max()) if gn.size else 0.0
+        kept, gmax = _push(self.S, self.Y, self.rho, self.head, xn, x, gn, g)
+        if kept:
+            self.head = (self.head + 1) % self.size
+            self.count = min(self.count + 1, self.size)
+        return kept, gmax
 
     def direction(self, g: np.ndarray, precondition=None) -> np.ndarray:
         """The quasi-Newton step ``-H g``; ``precondition(v)`` applies the initial ``H0``."""
+        return self.step_direction(g, precondition)[0]
+
+    def step_direction(self, g: np.ndarray, precondition=None) -> tuple[np.ndarray, float, float]:
+        """``d = -H g``, the slope ``d . g`` and ``max |d|``."""
         if self.count == 0:
-            return -g if precondition is None else -precondition(g)
-        order = self.order()
-        q, alpha = _first_loop(g, self.S, self.Y, self.rho, order)
-        last = (self.head - 1) % self.size
-        y = self.Y[last]
+            return _negated(g if precondition is None else precondition(g), g)
         if precondition is None:
-            r = q / (self.rho[last] * dot(y, y))
-        else:
-            # H0 = the preconditioner itself, unscaled: it is a Hessian, and scaling it by
-            # s'y / y'H0 y would cost a second solve per iteration (a solve costs ~2 evaluations)
-            r = precondition(q)
-        return _second_loop(r, alpha, self.S, self.Y, self.rho, order)
+            return _plain_direction(g, self.S, self.Y, self.rho, self.head, self.count)
+        q, alpha = _first_loop(g, self.S, self.Y, self.rho, self.head, self.count)
+        # H0 = the preconditioner itself, unscaled: it is a Hessian, and scaling it by
+        # s'y / y'H0 y would cost a second solve per iteration (a solve costs ~2 evaluations)
+        r = np.array(precondition(q), dtype=np.float64)
+        return _second_loop(r, alpha, self.S, self.Y, self.rho, self.head, self.count, g)
 
     def clear(self) -> None:
         self.count = self.head = 0
@@ -156,27 +249,26 @@ def minimize(fun, x0: np.ndarray, gtol: float, max_evaluations: int, max_seconds
             return Result(x, f, gmax, nit, nfev, "MAXEVAL_REACHED")
         if time.perf_counter() - t0 > max_seconds:
             return Result(x, f, gmax, nit, nfev, "MAXTIME_REACHED")
-        d = memory.direction(g, precondition)
-        slope = dot(d, g)
+        d, slope, dmax = memory.step_direction(g, precondition)
         if not slope < 0:
             memory.clear()
-            d = -g if precondition is None else -precondition(g)
-            slope = dot(d, g)
+            d, slope, dmax = memory.step_direction(g, precondition)
         if memory.count == 0 and precondition is None:
             # steepest descent: a first step that moves no coordinate by more than 1e-3
-            step = min(1.0, 1e-3 / max(float(np.abs(d).max()), 1e-300))
+            step = min(1.0, 1e-3 / max(dmax, 1e-300))
         else:
             step = 1.0
         slack = APPROX_SLACK * abs(f)
         accepted = False
         for _ in range(MAX_BACKTRACKS):
-            xn = x + step * d
+            xn = _trial(x, step, d)
             fn, gn = fun(xn)
             nfev += 1
-            if np.isnan(fn) or not np.all(np.isfinite(gn)):
+            finite, gd = _check(gn, d)
+            if np.isnan(fn) or not finite:
                 return Result(x, f, gmax, nit, nfev, "NONFINITE")
             if fn <= f + C1 * step * slope or (
-                    fn <= f + slack and -0.9 * -slope <= dot(gn, d) <= (1 - 2 * C1) * -slope):
+                    fn <= f + slack and -0.9 * -slope <= gd <= (1 - 2 * C1) * -slope):
                 accepted = True
                 break
             step *= 0.5 if fn == np.inf else max(0.1, min(0.5, -0.5 * slope * step / (fn - f - slope * step)))
@@ -190,7 +282,6 @@ def minimize(fun, x0: np.ndarray, gtol: float, max_evaluations: int, max_seconds
             fresh = True
             continue
         fresh = False
-        memory.push(xn - x, gn - g)
+        gmax = memory.push_step(xn, x, gn, g)[1]
         x, f, g = xn, fn, gn
-        gmax = float(np.abs(g).max())
         nit += 1

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import nlopt
 import numpy as np
+from numba import njit
 
 from . import hessian, lbfgs
 from .energy import EnergyModel
@@ -148,14 +149,38 @@ class _Objective:
         return f
 
 
+@njit(cache=True)
+def _set_free(X, rows, x):
+    """``X[rows] = x.reshape(-1, 3)`` in one compiled pass (NumPy's masked assignment costs
+    ~8 us per evaluation at L = 10, 4 % of one)."""
+    for j in range(rows.size):
+        r = rows[j]
+        X[r, 0] = x[3 * j]
+        X[r, 1] = x[3 * j + 1]
+        X[r, 2] = x[3 * j + 2]
+
+
+@njit(cache=True)
+def _free_part(G, rows):
+    """``G[rows].ravel()``."""
+    g = np.empty(3 * rows.size)
+    for j in range(rows.size):
+        r = rows[j]
+        g[3 * j] = G[r, 0]
+        g[3 * j + 1] = G[r, 1]
+        g[3 * j + 2] = G[r, 2]
+    return g
+
+
 def _relax_lbfgs(model, topo, rest_shape, X0, free, settings, shared=None):
-    X = X0.copy()
+    X = np.array(X0, dtype=np.float64)
     t0 = time.perf_counter()
+    rows = np.flatnonzero(free)
 
     def fun(x):
-        X[free] = x.reshape(-1, 3)
+        _set_free(X, rows, x)
         terms = model.evaluate(X, topo, rest_shape, grad=True)
-        return terms.total, terms.grad[free].ravel()
+        return terms.total, _free_part(terms.grad, rows)
 
     n = 3 * int(free.sum())
     if settings.precondition == "none" or (settings.precondition == "auto"

@@ -90,3 +90,82 @@ def test_dot_matches_the_exact_sum():
     a, b = rng.normal(size=30001), rng.normal(size=30001)
     assert lbfgs.dot(a, b) == pytest.approx(float(np.sum(a * b)), rel=1e-12)
     assert lbfgs.dot(np.ones(4), np.arange(4.0)) == 6.0
+
+
+def _textbook_direction(g, pairs, H0=None):
+    """The two-loop recursion of Nocedal & Wright (Algorithm 7.4), pairs oldest first, in
+    NumPy with sequential sums (the order our compiled loops use)."""
+    seq = lambda a, b: sum(float(u) * float(v) for u, v in zip(a, b))
+    q = g.copy()
+    alphas = []
+    for s, y in reversed(pairs):
+        a = seq(s, q) / seq(s, y)
+        alphas.append(a)
+        q = q - a * y
+    s, y = pairs[-1]
+    r = q / (seq(y, y) / seq(s, y)) if H0 is None else H0 @ q
+    for (s, y), a in zip(pairs, reversed(alphas)):
+        b = seq(y, r) / seq(s, y)
+        r = r + (a - b) * s
+    return -r
+
+
+@pytest.mark.parametrize("pushed", [3, 7, 12])
+def test_direction_is_the_two_loop_recursion_over_the_newest_pairs(pushed):
+    """Memory of 5 pairs after 3, 7 or 12 pushes (the ring buffer wrapped or not): the step,
+    its slope and its largest entry are those of the textbook recursion on the newest pairs."""
+    rng = np.random.default_rng(pushed)
+    n = 40
+    A = np.diag(rng.uniform(1.0, 10.0, n))
+    mem, pairs = lbfgs.Memory(5, n), []
+    for _ in range(pushed):
+        s = rng.normal(size=n)
+        y = A @ s
+        assert mem.push(s, y)
+        pairs.append((s, y))
+    g = rng.normal(size=n)
+    d, slope, dmax = mem.step_direction(g)
+    expected = _textbook_direction(g, pairs[-5:])
+    np.testing.assert_allclose(d, expected, rtol=1e-12, atol=1e-14)
+    assert slope == pytest.approx(float(d @ g), rel=1e-12) and slope < 0
+    assert dmax == np.abs(d).max()
+    H0 = np.diag(rng.uniform(0.1, 1.0, n))
+    d, _, _ = mem.step_direction(g, precondition=lambda v: H0 @ v)
+    np.testing.assert_allclose(d, _textbook_direction(g, pairs[-5:], H0), rtol=1e-12, atol=1e-14)
+
+
+def test_a_pair_without_positive_curvature_leaves_a_full_memory_untouched():
+    """The pair is tested before it is stored: a full ring buffer keeps its oldest pair."""
+    rng = np.random.default_rng(2)
+    n = 10
+    mem = lbfgs.Memory(3, n)
+    for _ in range(3):
+        s = rng.normal(size=n)
+        assert mem.push(s, 2.0 * s)
+    before = (mem.S.copy(), mem.Y.copy(), mem.rho.copy(), mem.head, mem.count)
+    s = rng.normal(size=n)
+    kept, gmax = mem.push_step(s, np.zeros(n), -s + 1.0, np.ones(n))   # y = -s: s.y < 0
+    assert not kept and gmax == np.abs(-s + 1.0).max()
+    assert all(np.array_equal(a, b) for a, b in zip(before[:3], (mem.S, mem.Y, mem.rho)))
+    assert (mem.head, mem.count) == before[3:]
+
+
+def test_steepest_descent_without_pairs():
+    g = np.array([3.0, -4.0, 0.5])
+    d, slope, dmax = lbfgs.Memory(4, 3).step_direction(g)
+    assert np.array_equal(d, -g) and slope == -float(g @ g) and dmax == 4.0
+
+
+def test_free_coordinates_scatter_and_gather_match_masked_indexing():
+    from simulator.relax import _free_part, _set_free
+
+    rng = np.random.default_rng(4)
+    X = rng.normal(size=(9, 3))
+    free = rng.random(9) < 0.6
+    rows = np.flatnonzero(free)
+    x = rng.normal(size=3 * rows.size)
+    expected = X.copy()
+    expected[free] = x.reshape(-1, 3)
+    _set_free(X, rows, x)
+    assert np.array_equal(X, expected)
+    assert np.array_equal(_free_part(X, rows), X[free].ravel())

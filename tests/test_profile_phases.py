@@ -18,5 +18,6 @@ def test_phases_find_the_kernel_and_the_factor(tmp_path):
     assert r["energy kernel"]["calls"] >= r["recorded_evaluations"] > 0
     assert r["sparse factorisation"]["calls"] >= 1 and r["factor solves"]["calls"] >= 1
     assert r["L-BFGS two-loop"]["calls"] >= 1
+    assert r["L-BFGS line search and pair update"]["calls"] >= 1
     parts = sum(r[p]["seconds"] for p in [*profile.PHASES, "everything else"])
     assert abs(parts - r["total_seconds"]) < 1e-9 and r["everything else"]["seconds"] > 0
