@@ -173,14 +173,15 @@ def _free_part(G, rows):
 
 
 def _relax_lbfgs(model, topo, rest_shape, X0, free, settings, shared=None):
-    X = np.array(X0, dtype=np.float64)
+    X = np.array(X0, dtype=np.float64, order="C")
     t0 = time.perf_counter()
     rows = np.flatnonzero(free)
+    energy = model.objective(topo, rest_shape)
 
     def fun(x):
         _set_free(X, rows, x)
-        terms = model.evaluate(X, topo, rest_shape, grad=True)
-        return terms.total, _free_part(terms.grad, rows)
+        U, G = energy(X)
+        return U, _free_part(G, rows)
 
     n = 3 * int(free.sum())
     if settings.precondition == "none" or (settings.precondition == "auto"
@@ -232,7 +233,8 @@ def _build_factor(model, topo, rest_shape, X, free, cache: dict, first_shift: fl
     the gradient evaluations it cost. The cache also keeps where it was built ("origin"), so
     that :func:`restore_shared` can rebuild the same factor."""
     p = _plan(topo, free)
-    H = hessian.finite_difference(lambda Y: model.evaluate(Y, topo, rest_shape, grad=True).grad, X, p)
+    energy = model.objective(topo, rest_shape)
+    H = hessian.finite_difference(lambda Y: energy(np.ascontiguousarray(Y, dtype=np.float64))[1], X, p)
     cache.update(topo=topo, free=free.tobytes(), origin=(X.copy(), rest_shape, first_shift))
     try:
         factor = hessian.factor_positive(H, first_shift)
@@ -444,7 +446,8 @@ def lowest_curvature(model: EnergyModel, topo: Topology, rest_shape, X: np.ndarr
     """
     free = ~np.asarray(fixed, dtype=bool)
     p = _plan(topo, free)
-    H = hessian.finite_difference(lambda Y: model.evaluate(Y, topo, rest_shape, grad=True).grad, X, p)
+    energy = model.objective(topo, rest_shape)
+    H = hessian.finite_difference(lambda Y: energy(np.ascontiguousarray(Y, dtype=np.float64))[1], X, p)
     factor = hessian.factor_positive(H)
     lam, V = hessian.lowest_modes(H, 1, factor)
     mode = np.zeros_like(X)

@@ -95,6 +95,23 @@ class EnergyModel:
             return EnergyTerms(*kernel.evaluate(self, X, topo, rest_shape, grad))
         return self._evaluate_numpy(X, topo, rest_shape, grad)
 
+    def objective(self, topo: Topology, rest_shape):
+        """``f(X) -> (U, dU/dX)`` for one topology and rest shape: the relaxation's objective.
+
+        The same numbers as ``evaluate(X, topo, rest_shape).total`` and ``.grad``; with the
+        compiled kernel its arguments are prepared once instead of at every call.
+        """
+        if self._compiled:
+            from . import kernel
+
+            return kernel.objective(self, topo, rest_shape)
+
+        def f(X):
+            terms = self.evaluate(X, topo, rest_shape, grad=True)
+            return terms.total, terms.grad
+
+        return f
+
     def _evaluate_numpy(self, X: np.ndarray, topo: Topology, rest_shape: np.ndarray, grad: bool = True) -> EnergyTerms:
         """The vectorised NumPy reference of :meth:`evaluate`."""
         C, ccache = geometry.centroids(X, topo)

@@ -746,20 +746,13 @@ _NO_NORMAL = np.zeros((0, 3))
 _NO_COAXIAL = np.zeros((0, 2))
 
 
-def evaluate(model, X, topo, rest_shape, grad=True):
-    """Run the kernel for an :class:`~simulator.energy.EnergyModel` with scalar parameters.
-
-    ``rest_shape`` is the coaxial eigenvalues (n_cells, 2) or a
-    :class:`~simulator.energy.RestShape`. Returns ``(elastic, bending, pressure, volume,
-    cell_elastic, grad or None, barrier)``, the fields of
-    :class:`~simulator.energy.EnergyTerms`.
-    """
+def _arguments(model, topo, rest_shape):
+    """The kernel's arguments after ``X`` and before the barrier's, checked and converted."""
     code = MIXED_AREA_CODES.get(model.mixed_area)
     if code is None:
         if model.mu_b != 0:
             raise ValueError(f"mixed_area must be 'meyer' or 'barycentric', got {model.mixed_area!r}")
         code = 0
-    want_volume = model.pressure != 0 or not grad
     tensor = getattr(rest_shape, "tensor", None)
     if tensor is not None:
         material = True
@@ -770,10 +763,21 @@ def evaluate(model, X, topo, rest_shape, grad=True):
         material = False
         rest = np.ascontiguousarray(rest_shape, dtype=np.float64)
         tensor, normal = _NO_TENSOR, _NO_NORMAL
-    Xc = np.ascontiguousarray(X, dtype=np.float64)
-    args = (Xc, topo.offsets, topo.fan_a, topo.fan_b, rest, material, tensor, normal,
+    return (topo.offsets, topo.fan_a, topo.fan_b, rest, material, tensor, normal,
             float(model.mu), float(model.lam), float(model.mu_b), float(model.pressure),
             float(model.H0), code == 1, float(model.gap_smoothing))
+
+
+def evaluate(model, X, topo, rest_shape, grad=True):
+    """Run the kernel for an :class:`~simulator.energy.EnergyModel` with scalar parameters.
+
+    ``rest_shape`` is the coaxial eigenvalues (n_cells, 2) or a
+    :class:`~simulator.energy.RestShape`. Returns ``(elastic, bending, pressure, volume,
+    cell_elastic, grad or None, barrier)``, the fields of
+    :class:`~simulator.energy.EnergyTerms`.
+    """
+    want_volume = model.pressure != 0 or not grad
+    args = (np.ascontiguousarray(X, dtype=np.float64), *_arguments(model, topo, rest_shape))
     stiffness = float(model.barrier_stiffness)
     scal, cell_e, G = energy_kernel(*args, float(model.barrier_min), stiffness, bool(grad), bool(want_volume))
     if grad and scal[5] != 0.0:
@@ -783,3 +787,24 @@ def evaluate(model, X, topo, rest_shape, grad=True):
         G = energy_kernel(*args, float(model.barrier_min), 0.0, True, bool(want_volume))[2]
     return (float(scal[0]), float(scal[1]), float(scal[2]), float(scal[3]), cell_e,
             G if grad else None, float(scal[4]))
+
+
+def objective(model, topo, rest_shape):
+    """``f(X) -> (U, dU/dX)`` with the kernel's other arguments prepared once.
+
+    The same numbers as :func:`evaluate` (``U`` summed in the order of
+    :attr:`~simulator.energy.EnergyTerms.total`), without its per-call argument handling (a
+    few percent of an evaluation at the paper's size). ``X`` must be a C-contiguous float64
+    array (n_vertices, 3).
+    """
+    args = _arguments(model, topo, rest_shape)
+    bmin, stiffness = float(model.barrier_min), float(model.barrier_stiffness)
+    want_volume = bool(model.pressure != 0)
+
+    def f(X):
+        scal, _, G = energy_kernel(X, *args, bmin, stiffness, True, want_volume)
+        if scal[5] != 0.0:   # an inverted fan triangle: see evaluate
+            G = energy_kernel(X, *args, bmin, 0.0, True, want_volume)[2]
+        return float(scal[0]) + float(scal[1]) + float(scal[2]) + float(scal[4]), G
+
+    return f

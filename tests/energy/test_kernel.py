@@ -278,3 +278,27 @@ def test_numba_gradient_finite_differences_barrier(frame):
     m = model_with(("barycentric", 1e-3, 0.0, 0.1, 0.0125875, 0.5), "numba", **BARRIER)
     assert m.evaluate(X, topo, rest, grad=False).barrier > 0
     fd_check(m, X, topo, rest)
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("case", ["coaxial", "material", "barrier", "inverted"])
+def test_objective_is_evaluate_bit_for_bit(backend, case):
+    """``EnergyModel.objective`` (the relaxation's f(X) -> (U, dU/dX)) gives exactly the total and
+    the gradient of ``evaluate``, also where an inverted fan triangle makes the barrier infinite."""
+    opt = ("barycentric", 1e-3, 0.0, 0.1, 0.0125875, 0.5)
+    if case == "inverted":
+        X, topo, _, rest = inverted_case()
+    elif case == "material":
+        X, topo, rest = material_case(4)
+    elif case == "barrier":
+        X, topo, rest, _ = barrier_case(4)
+    else:
+        X, topo, rest = perturbed_dome(4)
+    m = model_with(opt, backend, **BARRIER) if case in ("barrier", "inverted") else model(opt, backend)
+    terms = m.evaluate(X, topo, rest, grad=True)
+    U, G = m.objective(topo, rest)(np.ascontiguousarray(X))
+    assert U == terms.total and np.array_equal(G, terms.grad)
+    if case == "barrier":
+        assert 0 < terms.barrier < np.inf
+    if case == "inverted":
+        assert U == np.inf and np.all(np.isfinite(G))
