@@ -195,7 +195,7 @@ class Memory:
         q, alpha = _first_loop(g, self.S, self.Y, self.rho, self.head, self.count)
         # H0 = the preconditioner itself, unscaled: it is a Hessian, and scaling it by
         # s'y / y'H0 y would cost a second solve per iteration (a solve costs ~2 evaluations)
-        r = np.array(precondition(q), dtype=np.float64)
+        r = np.asarray(precondition(q), dtype=np.float64)   # a new array (SuperLU solve): updated in place
         return _second_loop(r, alpha, self.S, self.Y, self.rho, self.head, self.count, g)
 
     def clear(self) -> None:
@@ -227,6 +227,9 @@ def minimize(fun, x0: np.ndarray, gtol: float, max_evaluations: int, max_seconds
     max_evaluations, max_seconds : caps on the work.
     memory : Memory
         Curvature pairs to start from (updated in place; pass a fresh one for a cold start).
+    precondition : callable, optional
+        ``precondition(v) -> H0 v``, the initial inverse Hessian, returning a new array (the
+        two-loop recursion updates it in place); default the scaled identity.
 
     Returns
     -------
