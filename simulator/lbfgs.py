@@ -6,10 +6,11 @@ criterion without an exception from inside the callback. Here the two-loop recur
 step's slope and largest entry), the trial point, the finiteness check and the curvature-pair
 update are compiled passes (numba), one call each per iteration, and the line search is
 backtracking from the unit quasi-Newton step (which L-BFGS almost always accepts). Every sum
-runs in index order, as the separate passes did, so the fused ones give the same bits (L = 10
-relaxations replayed: identical states, 12-17 % less wall time). Tried and not kept, both measured on the default scene at
-L = 10: seeding each relaxation with the previous step's curvature pairs (no evaluations
-saved) and a graph-Laplacian initial Hessian (5 % fewer evaluations). The ``precondition``
+runs in index order, as the separate passes did, so the fused ones give the same bits
+(replayed L = 10 relaxations: identical states, 11-12 % less wall time plain, 6 %
+preconditioned). Tried and not kept, both measured on the default scene at L = 10: seeding
+each relaxation with the previous step's curvature pairs (no evaluations saved) and a
+graph-Laplacian initial Hessian (5 % fewer evaluations). The ``precondition``
 argument of :func:`minimize` takes the initial inverse Hessian; :mod:`simulator.relax` passes
 the sparse finite-difference Hessian there on hard relaxations (``relax.precondition``).
 """
