@@ -98,7 +98,13 @@ class Topology:
         return mask
 
     def cell_adjacency(self):
-        """Sparse cell-cell adjacency (cells sharing an edge)."""
+        """Sparse cell-cell adjacency (cells sharing an edge), a CSR matrix computed once per
+        topology (the height of the control patch reads it at every step): read it, do not
+        modify it."""
+        return self._cell_adjacency
+
+    @cached_property
+    def _cell_adjacency(self):
         from scipy.sparse import coo_matrix
 
         e = np.sort(np.stack([self.fan_a, self.fan_b], axis=1), axis=1)

@@ -392,3 +392,16 @@ def test_rigid_motion_measurements_and_growth(dome4, perturbed_dome4, motion):
     s1 = grow(g1.shape_eigs, rest, g1.area, kappa, law)
     assert np.abs(s0.rest_shape - rest).max() > 1e-4  # the growth step is not trivial
     np.testing.assert_allclose(s1.rest_shape, s0.rest_shape, rtol=1e-12, atol=1e-15)
+
+
+def test_cell_adjacency_of_a_strip_of_squares_and_it_is_computed_once():
+    """Four unit squares in a row (vertices 0-4 below, 5-9 above): cell i touches i - 1 and
+    i + 1 only, and the same matrix comes back on every call."""
+    polys = [[i, i + 1, i + 6, i + 5] for i in range(4)]
+    topo = Topology.from_polygons(polys, 10)
+    adj = topo.cell_adjacency()
+    expected = np.zeros((4, 4))
+    for i in range(3):
+        expected[i, i + 1] = expected[i + 1, i] = 1
+    assert np.array_equal(adj.toarray(), expected)
+    assert topo.cell_adjacency() is adj
