@@ -144,6 +144,19 @@ def _assembly(groups, free):
     return rows[order], indptr, place, transpose, n
 
 
+@njit(cache=True)
+def _differences(G, g0, rows, step, out, at):
+    """``((G - g0) / step)[rows].T.ravel()`` written into ``out[at:]``; returns the next free
+    place. Only the rows the colour fills are differenced (the same two operations per
+    value as on the whole array)."""
+    m = rows.size
+    for e in range(3):
+        for j in range(m):
+            r = rows[j]
+            out[at + e * m + j] = (G[r, e] - g0[r, e]) / step
+    return at + 3 * m
+
+
 def finite_difference(gradient, X: np.ndarray, p: Plan, step: float = 1e-6) -> sp.csc_matrix:
     """Symmetrised forward-difference Hessian over the free coordinates.
 
@@ -163,16 +176,15 @@ def finite_difference(gradient, X: np.ndarray, p: Plan, step: float = 1e-6) -> s
     """
     g0 = gradient(X)
     indices, indptr, place, transpose, n = p.assembly
-    vals, Xp = [], X.copy()
+    flat, at, Xp = np.empty(len(place)), 0, X.copy()
     for vs, r, c in p.groups:
         for d in range(3):
             column = Xp[vs, d]
             Xp[vs, d] = column + step
-            dg = (gradient(Xp) - g0) / step
+            at = _differences(gradient(Xp), g0, r, step, flat, at)
             Xp[vs, d] = column
-            vals.append(dg[r].T.ravel())   # e = 0, 1, 2 in turn
     v = np.empty(len(place))
-    v[place] = np.concatenate(vals)
+    v[place] = flat
     total = v + v[transpose]
     data = 0.5 * total
     keep = total != 0    # an exact zero sum is no entry, as in scipy's sum of H and its transpose

@@ -274,3 +274,15 @@ def test_precomputed_assembly_gives_scipys_symmetrised_hessian_bit_for_bit(dome4
     ref = hessian._ldl_pivots((M + 0.0 * eye).tocsc())[0]
     v = np.random.default_rng(1).normal(size=M.shape[0])
     assert f.shift == 0.0 and np.array_equal(f.solve(v), ref.solve(v))
+
+
+def test_differences_are_the_rows_of_the_whole_array_difference():
+    """hessian._differences writes ((G - g0) / step)[rows].T.ravel() at an offset, exactly."""
+    rng = np.random.default_rng(7)
+    G, g0 = rng.normal(size=(12, 3)), rng.normal(size=(12, 3))
+    rows = np.array([5, 0, 9, 3])
+    out = np.full(20, np.nan)
+    nxt = hessian._differences(G, g0, rows, 1e-6, out, 4)
+    assert nxt == 16
+    assert np.array_equal(out[4:16], ((G - g0) / 1e-6)[rows].T.ravel())
+    assert np.isnan(out[:4]).all() and np.isnan(out[16:]).all()
