@@ -86,8 +86,8 @@ def simulate_paper(L: int, out: Path) -> Path:
 PHASES = {"energy kernel": ("kernel.py", "energy_kernel"),
           "sparse factorisation": ("~", "<built-in method scipy.sparse.linalg._dsolve._superlu.gstrf>"),
           "factor solves": ("~", "<method 'solve' of 'SuperLU' objects>"),
-          "L-BFGS two-loop": ("lbfgs.py", "_first_loop", "_second_loop", "_plain_direction", "_negated"),
-          "L-BFGS line search and pair update": ("lbfgs.py", "_trial", "_check", "_push")}
+          "L-BFGS two-loop": ("lbfgs.py", "_first_loop", "_second_loop", "_plain_direction", "_negate"),
+          "L-BFGS line search and pair update": ("lbfgs.py", "_trial", "_all_finite", "_push")}
 
 
 def phases(scene, folder: Path) -> dict:

@@ -34,9 +34,6 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
 
-KEYS = 8   # arrays saved per relaxation
-
-
 def _paper_scene(rings: int, eta: float, seed: int, max_time: float | None, relax: dict | None):
     spec = importlib.util.spec_from_file_location("benchmark_profile", HERE / "profile.py")
     profile = importlib.util.module_from_spec(spec)
@@ -60,7 +57,7 @@ def capture(path: Path, rings: int, eta: float, seed: int, every: int, min_evalu
     if every < 1:
         raise SystemExit(f"--every must be >= 1, got {every}")
     scene = _paper_scene(rings, eta, seed, max_time, relax)
-    kept, meta, seen = {}, {}, [0]
+    kept, meta, seen = [], {}, [0]
     original = run.relax
 
     def recording(model, topo, rest, X0, fixed, settings=None, shared=None):
@@ -68,13 +65,12 @@ def capture(path: Path, rings: int, eta: float, seed: int, every: int, min_evalu
         if result.evaluations >= min_evaluations:
             seen[0] += 1
             if (seen[0] - 1) % every == 0:
-                i = len(kept) // KEYS
                 material = isinstance(rest, RestShape)
-                kept.update({f"{i}_X0": np.array(X0), f"{i}_fixed": np.array(fixed),
-                             f"{i}_offsets": topo.offsets, f"{i}_indices": topo.indices,
-                             f"{i}_rest": np.array(rest.tensor if material else rest),
-                             f"{i}_normal": np.array(rest.normal) if material else np.zeros((0, 3)),
-                             f"{i}_energy": np.array(result.energy), f"{i}_evaluations": np.array(result.evaluations)})
+                kept.append({"X0": np.array(X0), "fixed": np.array(fixed),
+                             "offsets": topo.offsets, "indices": topo.indices,
+                             "rest": np.array(rest.tensor if material else rest),
+                             "normal": np.array(rest.normal) if material else np.zeros((0, 3)),
+                             "energy": np.array(result.energy), "evaluations": np.array(result.evaluations)})
                 meta.setdefault("energy", dataclasses.asdict(model))
                 meta.setdefault("relax", dataclasses.asdict(settings))
         return result
@@ -85,10 +81,10 @@ def capture(path: Path, rings: int, eta: float, seed: int, every: int, min_evalu
             run.simulate(scene, Path(tmp) / "run", progress=False, keep_partial=True)
     finally:
         run.relax = original
-    n = len(kept) // KEYS
-    np.savez_compressed(path, meta=np.array(json.dumps(meta)), count=np.array(n),
-                        scene=np.array(json.dumps(scene.data)), **kept)
-    return n
+    arrays = {f"{i}_{k}": v for i, case in enumerate(kept) for k, v in case.items()}
+    np.savez_compressed(path, meta=np.array(json.dumps(meta)), count=np.array(len(kept)),
+                        scene=np.array(json.dumps(scene.data)), **arrays)
+    return len(kept)
 
 
 def load(path: Path):

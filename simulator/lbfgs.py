@@ -69,8 +69,14 @@ def _second_loop(r, alpha, S, Y, rho, head, count, g):
         c = alpha[j] - b
         for k in range(n):
             r[k] += c * S[i, k]
+    return _negate(r, g)
+
+
+@njit(cache=True)
+def _negate(r, g):
+    """``d = -r`` in place; returns ``d``, ``d . g`` and ``max |d|``."""
     dmax = 0.0
-    for k in range(n):
+    for k in range(r.size):
         r[k] = -r[k]
         v = abs(r[k])
         if v > dmax:
@@ -96,19 +102,6 @@ def _plain_direction(g, S, Y, rho, head, count):
 
 
 @njit(cache=True)
-def _negated(v, g):
-    """``d = -v``, ``d . g``, ``max |d|``."""
-    d = np.empty_like(v)
-    dmax = 0.0
-    for k in range(v.size):
-        d[k] = -v[k]
-        a = abs(d[k])
-        if a > dmax:
-            dmax = a
-    return d, dot(d, g), dmax
-
-
-@njit(cache=True)
 def _trial(x, step, d):
     xn = np.empty_like(x)
     for k in range(x.size):
@@ -117,12 +110,11 @@ def _trial(x, step, d):
 
 
 @njit(cache=True)
-def _check(gn, d):
-    """Whether every entry of ``gn`` is finite, and ``gn . d``."""
-    for k in range(gn.size):
-        if not np.isfinite(gn[k]):
-            return False, np.nan
-    return True, dot(gn, d)
+def _all_finite(v):
+    for k in range(v.size):
+        if not np.isfinite(v[k]):
+            return False
+    return True
 
 
 @njit(cache=True)
@@ -190,7 +182,8 @@ class Memory:
     def step_direction(self, g: np.ndarray, precondition=None) -> tuple[np.ndarray, float, float]:
         """``d = -H g``, the slope ``d . g`` and ``max |d|``."""
         if self.count == 0:
-            return _negated(g if precondition is None else precondition(g), g)
+            # a copy of g (or of H0 g): _negate works in place
+            return _negate(np.array(g if precondition is None else precondition(g), dtype=np.float64), g)
         if precondition is None:
             return _plain_direction(g, self.S, self.Y, self.rho, self.head, self.count)
         q, alpha = _first_loop(g, self.S, self.Y, self.rho, self.head, self.count)
@@ -268,11 +261,10 @@ def minimize(fun, x0: np.ndarray, gtol: float, max_evaluations: int, max_seconds
             xn = _trial(x, step, d)
             fn, gn = fun(xn)
             nfev += 1
-            finite, gd = _check(gn, d)
-            if np.isnan(fn) or not finite:
+            if np.isnan(fn) or not _all_finite(gn):
                 return Result(x, f, gmax, nit, nfev, "NONFINITE")
             if fn <= f + C1 * step * slope or (
-                    fn <= f + slack and -0.9 * -slope <= gd <= (1 - 2 * C1) * -slope):
+                    fn <= f + slack and -0.9 * -slope <= dot(gn, d) <= (1 - 2 * C1) * -slope):
                 accepted = True
                 break
             step *= 0.5 if fn == np.inf else max(0.1, min(0.5, -0.5 * slope * step / (fn - f - slope * step)))
