@@ -4,7 +4,7 @@
     python benchmarks/size_series.py --rings 10 20 --scaling laplace --precondition hessian
     python benchmarks/size_series.py --report               # print from the runs already made
 
-Every run is the paper's scene (eta 8, Heun dt 4, A_T x 850/665 or growth time 320, whichever
+Every run is the paper's scene (eta 8 unless ``--eta``, Heun dt 4, A_T x 850/665 or growth time 320, whichever
 comes first, so that arrested domes are compared over the same growth time; benchmarks/profile.py
 paper_scene) at L rings, with ``mechanics.size_scaling`` = ``laplace`` (P R fixed: the same
 mechanical regime at every size) or ``none`` (the paper's P at every size), and
@@ -45,8 +45,9 @@ TARGET_L57_SECONDS = 15 * 60
 TARGET_L57_MIB = 2048
 
 
-def folder(L: int, scaling: str, precondition: str) -> Path:
-    return OUT / f"size_L{L}_{scaling}_{precondition}"
+def folder(L: int, scaling: str, precondition: str, eta: float = 8.0) -> Path:
+    """A run's folder; the paper's eta 8 carries no suffix (the folders made before --eta)."""
+    return OUT / (f"size_L{L}_{scaling}_{precondition}" + ("" if eta == 8.0 else f"_eta{eta:g}"))
 
 
 def worker(arg: dict) -> None:
@@ -57,7 +58,7 @@ def worker(arg: dict) -> None:
     out = Path(arg["folder"])
     scene = paper_scene(arg["rings"], {"size_scaling": arg["scaling"]},
                         {"precondition": arg["precondition"], "max_seconds": arg["max_seconds"]},
-                        max_time=arg["max_time"])
+                        eta=arg.get("eta", 8.0), max_time=arg["max_time"])
     t0 = time.perf_counter()
     simulate(scene, out, progress=False, keep_partial=True, force=True)
     wall = time.perf_counter() - t0
@@ -67,14 +68,14 @@ def worker(arg: dict) -> None:
 
 
 def run(L: int, scaling: str, precondition: str, fresh: bool, timeout: float, max_time: float | None,
-        max_seconds: float) -> None:
-    f = folder(L, scaling, precondition)
+        max_seconds: float, eta: float = 8.0) -> None:
+    f = folder(L, scaling, precondition, eta)
     if not fresh and (f / "benchmark.json").exists() and (f / "tissue.parquet").exists():
         return
     arg = json.dumps({"rings": L, "scaling": scaling, "precondition": precondition, "folder": str(f),
-                      "max_time": max_time, "max_seconds": max_seconds})
+                      "max_time": max_time, "max_seconds": max_seconds, "eta": eta})
     env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
-    print(f"running L = {L}, size_scaling {scaling}, precondition {precondition} (load {os.getloadavg()[0]:.2f})",
+    print(f"running L = {L}, eta {eta:g}, size_scaling {scaling}, precondition {precondition} (load {os.getloadavg()[0]:.2f})",
           flush=True)
     p = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--worker", arg], env=env,
                        capture_output=True, text=True, timeout=timeout, cwd=ROOT)
@@ -82,8 +83,8 @@ def run(L: int, scaling: str, precondition: str, fresh: bool, timeout: float, ma
         print(f"  failed (rc {p.returncode}): {p.stderr.strip().splitlines()[-1] if p.stderr.strip() else ''}")
 
 
-def measure(L: int, scaling: str, precondition: str) -> dict | None:
-    f = folder(L, scaling, precondition)
+def measure(L: int, scaling: str, precondition: str, eta: float = 8.0) -> dict | None:
+    f = folder(L, scaling, precondition, eta)
     if not (f / "tissue.parquet").exists() or not (f / "benchmark.json").exists():
         return None
     t = pd.read_parquet(f / "tissue.parquet")
@@ -95,7 +96,7 @@ def measure(L: int, scaling: str, precondition: str) -> dict | None:
     cost = analysis.step_cost(t)
     growth_time = float(t["time"].iloc[-1])
     hard = cost["hard"]
-    return {"rings": L, "scaling": scaling, "precondition": precondition, "status": status, "comparable": comparable,
+    return {"rings": L, "eta": eta, "scaling": scaling, "precondition": precondition, "status": status, "comparable": comparable,
             "cells": int(t["n_cells"].iloc[0]), "steps": int(len(cost)), "growth_time": growth_time,
             "wall_seconds": b["wall_seconds"], "peak_mib": b["peak_mib"], "load_after": b["load_after"],
             "relax_seconds": analysis.relax_seconds(t),
@@ -117,42 +118,43 @@ def exponent(rows: list[dict], key: str) -> float:
 def report(rows: list[dict]) -> str:
     lines = [f"load average now {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores "
              "(each run records its own at its end)", ""]
-    head = ("L", "cells", "P scaling", "precond", "status", "steps", "wall s", "relax s/t", "ordinary s/t",
+    head = ("L", "eta", "cells", "P scaling", "precond", "status", "steps", "wall s", "relax s/t", "ordinary s/t",
             "hard s/t", "hard share", "evals med", "p90", "max", "Hessians", "peak MiB", "load")
     lines.append(" | ".join(head))
     for r in rows:
         lines.append(" | ".join(str(x) for x in (
-            r["rings"], r["cells"], r["scaling"], r["precondition"], r["status"], r["steps"],
+            r["rings"], f"{r['eta']:g}", r["cells"], r["scaling"], r["precondition"], r["status"], r["steps"],
             f"{r['wall_seconds']:.0f}", f"{r['relax_per_time']:.3g}", f"{r['ordinary_per_time']:.3g}",
             f"{r['hard_per_time']:.3g}", f"{r['hard_time_share']:.2f}", f"{r['evaluations_median']:.0f}",
             f"{r['evaluations_p90']:.0f}", f"{r['evaluations_max']:.0f}", r["hessians"], f"{r['peak_mib']:.0f}",
             f"{r['load_after']:.2f}")))
     lines.append("")
-    series = sorted({(r["scaling"], r["precondition"]) for r in rows})
-    for sc, pc in series:
-        sub = sorted((r for r in rows if (r["scaling"], r["precondition"]) == (sc, pc) and r["comparable"]),
-                     key=lambda r: r["cells"])
+    series = sorted({(r["eta"], r["scaling"], r["precondition"]) for r in rows})
+    for eta, sc, pc in series:
+        sub = sorted((r for r in rows if (r["eta"], r["scaling"], r["precondition"]) == (eta, sc, pc)
+                      and r["comparable"]), key=lambda r: r["cells"])
         if len(sub) < 2:
             continue
-        lines.append(f"P scaling {sc}, precondition {pc}, L = {[r['rings'] for r in sub]}: relaxation s per unit "
+        lines.append(f"eta {eta:g}, P scaling {sc}, precondition {pc}, L = {[r['rings'] for r in sub]}: relaxation s per unit "
                      f"growth time ~ cells^{exponent(sub, 'relax_per_time'):.2f} (ordinary steps "
                      f"^{exponent(sub, 'ordinary_per_time'):.2f})")
     lines += ["", "Targets (issue 10):"]
     for pc in sorted({r["precondition"] for r in rows}):
-        sub = sorted((r for r in rows if r["scaling"] == "laplace" and r["precondition"] == pc), key=lambda r: r["cells"])
+        sub = sorted((r for r in rows if r["scaling"] == "laplace" and r["precondition"] == pc and r["eta"] == 8.0),
+                     key=lambda r: r["cells"])
         if {r["rings"] for r in sub if r["comparable"]} >= {10, 57}:
             b = exponent(sub, "relax_per_time")
             lines.append(f"  exponent L = 10..57, size-scaled, precondition {pc}: {b:.2f} "
                          f"(target <= {TARGET_EXPONENT}: {'met' if b <= TARGET_EXPONENT else 'NOT met'})")
         for r in rows:
-            if r["rings"] == 40 and r["scaling"] == "none" and r["precondition"] == pc:
+            if r["rings"] == 40 and r["scaling"] == "none" and r["precondition"] == pc and r["eta"] == 8.0:
                 ok = r["hard_time_share"] <= TARGET_HARD_SHARE_L40
                 lines.append(f"  hard-step share at L = 40, paper P, precondition {pc}: {r['hard_time_share']:.2f} "
                              f"(target <= {TARGET_HARD_SHARE_L40}: {'met' if ok else 'NOT met'})")
             if r["rings"] == 57 and r["precondition"] == pc:
                 ok = (r["wall_seconds"] <= TARGET_L57_SECONDS and r["peak_mib"] <= TARGET_L57_MIB
                       and r["status"] == "complete")
-                lines.append(f"  L = 57 ({r['cells']} cells), P scaling {r['scaling']}, precondition {pc}: "
+                lines.append(f"  L = 57 ({r['cells']} cells), eta {r['eta']:g}, P scaling {r['scaling']}, precondition {pc}: "
                              f"{r['status']}, {r['wall_seconds'] / 60:.1f} min, peak {r['peak_mib']:.0f} MiB "
                              f"(target <= 15 min and <= 2 GB: {'met' if ok else 'NOT met'})")
     return "\n".join(lines)
@@ -163,6 +165,8 @@ def main() -> int:
     ap.add_argument("--rings", nargs="*", type=int, default=[10, 20, 40, 57])
     ap.add_argument("--scaling", nargs="*", default=["laplace", "none"], choices=["laplace", "none"])
     ap.add_argument("--precondition", nargs="*", default=["auto"], choices=["auto", "hessian", "none"])
+    ap.add_argument("--eta", nargs="*", type=float, default=[8.0],
+                    help="feedback strengths (the paper scene's is 8; 0 grows without feedback, no locking)")
     ap.add_argument("--fresh", action="store_true", help="rerun runs already in benchmarks/out/")
     ap.add_argument("--report", action="store_true", help="only print from the runs already made")
     ap.add_argument("--timeout", type=float, default=4 * 3600.0, help="seconds per run")
@@ -177,10 +181,10 @@ def main() -> int:
         worker(json.loads(a.worker))
         return 0
     OUT.mkdir(parents=True, exist_ok=True)
-    combos = [(L, sc, pc) for sc in a.scaling for pc in a.precondition for L in a.rings]
+    combos = [(L, sc, pc, eta) for eta in a.eta for sc in a.scaling for pc in a.precondition for L in a.rings]
     if not a.report:
-        for L, sc, pc in combos:
-            run(L, sc, pc, a.fresh, a.timeout, a.max_time, a.max_seconds)
+        for L, sc, pc, eta in combos:
+            run(L, sc, pc, a.fresh, a.timeout, a.max_time, a.max_seconds, eta)
     rows = [m for m in (measure(*c) for c in combos) if m is not None]
     text = report(rows)
     print(text)
