@@ -4,7 +4,9 @@
 ``snakemake -j2 all`` there (the shipped config: 3 seeds, the variant study, verification), and
 prints the wall time against the 15-minute target, the job seconds per rule (from the
 snakemake log: each job's start and "Finished jobid" stamps), the share of the simulations'
-job seconds spent relaxing (from their tissue tables) and the load average before and after.
+job seconds spent relaxing (from their tissue tables), what the target leaves the relaxation
+(the wall time with it free, and the factor it would have to shrink by) and the load average
+before and after.
 ``--report LOG`` only prints that report from the log of a run made earlier (give
 ``--results`` its results folder for the relaxation share). A timing is only a timing on a
 quiet machine: the load is printed beside it.
@@ -66,6 +68,31 @@ def relax_share(results: Path) -> tuple[float, float] | None:
     return float(d["relax_seconds"].sum()), float(d["wall_seconds"].sum())
 
 
+def verification_relax_seconds(results: Path) -> float:
+    """Relaxation seconds (both Heun stages) of every verification run under
+    ``results/verification``; 0 when there are none."""
+    import pandas as pd
+
+    total = 0.0
+    for f in sorted((results / "verification").glob("**/tissue.parquet")):
+        t = pd.read_parquet(f)
+        total += float(t["seconds"].sum()) + float(t["predictor_seconds"].sum() if "predictor_seconds" in t else 0.0)
+    return total
+
+
+def relaxation_budget(job_total: float, relax: float, target: float = TARGET_SECONDS, cores: int = 2) -> dict:
+    """What a wall-time target leaves the relaxation, with the jobs packed on ``cores``.
+
+    Returns the wall time with the relaxation free (``floor``: the other job seconds over the
+    cores), the relaxation seconds the target allows (``allowed``, <= 0 when even the floor
+    misses it) and the factor by which the relaxation would have to shrink (``factor``, inf when
+    nothing is allowed)."""
+    other = job_total - relax
+    allowed = cores * target - other
+    return {"floor": other / cores, "allowed": allowed,
+            "factor": relax / allowed if allowed > 0 else float("inf")}
+
+
 def own_cpu_seconds(pid: int) -> float | None:
     """CPU seconds (user + system) a running process has used itself, its children not counted
     (``/proc/<pid>/stat`` fields 14 and 15); None when it cannot be read."""
@@ -110,6 +137,11 @@ def report(log: Path, wall: float | None, results: Path | None, load: tuple[floa
     if share is not None:
         lines.append(f"simulations: {share[0]:.0f} s relaxing of {share[1]:.0f} s of their wall time "
                      f"({share[0] / share[1]:.0%}); relaxation alone on 2 cores: {share[0] / 2 / 60:.1f} min")
+        verify = verification_relax_seconds(results)
+        b = relaxation_budget(total, share[0] + verify)
+        lines.append(f"relaxation in all: {share[0] + verify:.0f} s (verification runs {verify:.0f} s); with it free the "
+                     f"pipeline would take {b['floor'] / 60:.1f} min on 2 cores; the {TARGET_SECONDS / 60:.0f}-min target "
+                     f"leaves it {max(b['allowed'], 0):.0f} s: {b['factor']:.1f}x less than now")
     return "\n".join(lines)
 
 

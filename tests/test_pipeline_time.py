@@ -1,10 +1,12 @@
-"""benchmarks/pipeline_time.py: the job seconds it reads from a snakemake log."""
+"""benchmarks/pipeline_time.py: job seconds from a snakemake log, and what the target leaves the relaxation."""
 from __future__ import annotations
 
 import importlib.util
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "benchmarks" / "pipeline_time.py"
@@ -76,3 +78,29 @@ def test_run_watched_counts_the_process_own_cpu_not_its_childrens(tmp_path):
 
 def test_own_cpu_seconds_of_a_process_that_is_gone():
     assert pipeline_time.own_cpu_seconds(2 ** 22 + 7) is None   # above Linux's largest pid_max
+
+
+def test_relaxation_budget_of_the_target():
+    # 4696 job seconds of which 3353 relaxing: 1343 s of other work, 11.2 min on 2 cores; 15 min
+    # leaves 1800 - 1343 = 457 s of relaxation, 7.3x less than 3353
+    b = pipeline_time.relaxation_budget(4696.0, 3353.0, target=900.0, cores=2)
+    assert b["floor"] == pytest.approx(671.5)
+    assert b["allowed"] == pytest.approx(457.0)
+    assert b["factor"] == pytest.approx(3353.0 / 457.0)
+    # other work alone beyond the target: no relaxation fits
+    b = pipeline_time.relaxation_budget(4000.0, 1000.0, target=900.0, cores=2)
+    assert b["allowed"] == -1200.0 and b["factor"] == float("inf")
+
+
+def test_verification_relaxation_counts_both_stages_of_every_run(tmp_path):
+    import pandas as pd
+
+    assert pipeline_time.verification_relax_seconds(tmp_path) == 0.0
+    for name, pred in (("a", [0.5, 0.25]), ("b/c", None)):
+        f = tmp_path / "verification" / "runs" / name
+        f.mkdir(parents=True)
+        cols = {"seconds": [1.0, 2.0]}
+        if pred is not None:
+            cols["predictor_seconds"] = pred
+        pd.DataFrame(cols).to_parquet(f / "tissue.parquet")
+    assert pipeline_time.verification_relax_seconds(tmp_path) == pytest.approx(3.75 + 3.0)
