@@ -22,6 +22,8 @@ interleaved (seed by seed), so a load that changes over time falls on every arm 
 from __future__ import annotations
 
 import argparse
+import functools
+import importlib.util
 import json
 import os
 import subprocess
@@ -30,11 +32,12 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+from simulator import analysis  # noqa: E402
 
 OTHER_CORETYPE = "Sandybridge"
 
@@ -81,22 +84,23 @@ def compare(a: pd.DataFrame, b: pd.DataFrame) -> dict:
 
 def relax_cost(t: pd.DataFrame) -> tuple[float, int]:
     """Relaxation seconds and evaluations of a run, both Heun stages."""
-    seconds = float(t["seconds"].sum() + t.get("predictor_seconds", pd.Series(0.0)).sum())
-    evaluations = int(t["evaluations"].sum() + t.get("predictor_evaluations", pd.Series(0)).sum())
-    return seconds, evaluations
+    return analysis.relax_seconds(t), analysis.relax_evaluations(t)
+
+
+@functools.cache
+def _profile_module():
+    """benchmarks/profile.py, loaded by path (the standard library has a module named profile)."""
+    spec = importlib.util.spec_from_file_location("benchmark_profile", ROOT / "benchmarks" / "profile.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def scene_for(rings: int, eta: float, seed: int, overrides: dict) -> dict:
     """The paper scene at ``rings`` with ``eta``, ``seed`` and the arm's overrides, validated."""
-    import importlib.util
-
     from simulator.scene import _merge, validate
 
-    # by path: the standard library has a module named profile
-    spec = importlib.util.spec_from_file_location("benchmark_profile", ROOT / "benchmarks" / "profile.py")
-    profile = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(profile)
-    base = profile.paper_scene(rings, eta=eta).data
+    base = _profile_module().paper_scene(rings, eta=eta).data
     return validate(_merge(base, {**overrides, "seed": seed}), "kernel_spread arm").data
 
 

@@ -73,11 +73,10 @@ def verification_relax_seconds(results: Path) -> float:
     ``results/verification``; 0 when there are none."""
     import pandas as pd
 
-    total = 0.0
-    for f in sorted((results / "verification").glob("**/tissue.parquet")):
-        t = pd.read_parquet(f)
-        total += float(t["seconds"].sum()) + float(t["predictor_seconds"].sum() if "predictor_seconds" in t else 0.0)
-    return total
+    sys.path.insert(0, str(ROOT))
+    from simulator.analysis import relax_seconds
+
+    return float(sum(relax_seconds(pd.read_parquet(f)) for f in sorted((results / "verification").glob("**/tissue.parquet"))))
 
 
 def relaxation_budget(job_total: float, relax: float, target: float = TARGET_SECONDS, cores: int = 2) -> dict:

@@ -43,11 +43,12 @@ TARGET_EXPONENT = 1.3
 TARGET_HARD_SHARE_L40 = 0.5
 TARGET_L57_SECONDS = 15 * 60
 TARGET_L57_MIB = 2048
+PAPER_ETA = 8.0   # the paper scene's feedback: its folders carry no eta suffix, the targets are judged on it
 
 
-def folder(L: int, scaling: str, precondition: str, eta: float = 8.0) -> Path:
+def folder(L: int, scaling: str, precondition: str, eta: float = PAPER_ETA) -> Path:
     """A run's folder; the paper's eta 8 carries no suffix (the folders made before --eta)."""
-    return OUT / (f"size_L{L}_{scaling}_{precondition}" + ("" if eta == 8.0 else f"_eta{eta:g}"))
+    return OUT / (f"size_L{L}_{scaling}_{precondition}" + ("" if eta == PAPER_ETA else f"_eta{eta:g}"))
 
 
 def worker(arg: dict) -> None:
@@ -58,7 +59,7 @@ def worker(arg: dict) -> None:
     out = Path(arg["folder"])
     scene = paper_scene(arg["rings"], {"size_scaling": arg["scaling"]},
                         {"precondition": arg["precondition"], "max_seconds": arg["max_seconds"]},
-                        eta=arg.get("eta", 8.0), max_time=arg["max_time"])
+                        eta=arg.get("eta", PAPER_ETA), max_time=arg["max_time"])
     t0 = time.perf_counter()
     simulate(scene, out, progress=False, keep_partial=True, force=True)
     wall = time.perf_counter() - t0
@@ -68,7 +69,7 @@ def worker(arg: dict) -> None:
 
 
 def run(L: int, scaling: str, precondition: str, fresh: bool, timeout: float, max_time: float | None,
-        max_seconds: float, eta: float = 8.0) -> None:
+        max_seconds: float, eta: float = PAPER_ETA) -> None:
     f = folder(L, scaling, precondition, eta)
     if not fresh and (f / "benchmark.json").exists() and (f / "tissue.parquet").exists():
         return
@@ -83,7 +84,7 @@ def run(L: int, scaling: str, precondition: str, fresh: bool, timeout: float, ma
         print(f"  failed (rc {p.returncode}): {p.stderr.strip().splitlines()[-1] if p.stderr.strip() else ''}")
 
 
-def measure(L: int, scaling: str, precondition: str, eta: float = 8.0) -> dict | None:
+def measure(L: int, scaling: str, precondition: str, eta: float = PAPER_ETA) -> dict | None:
     f = folder(L, scaling, precondition, eta)
     if not (f / "tissue.parquet").exists() or not (f / "benchmark.json").exists():
         return None
@@ -140,14 +141,14 @@ def report(rows: list[dict]) -> str:
                      f"^{exponent(sub, 'ordinary_per_time'):.2f})")
     lines += ["", "Targets (issue 10):"]
     for pc in sorted({r["precondition"] for r in rows}):
-        sub = sorted((r for r in rows if r["scaling"] == "laplace" and r["precondition"] == pc and r["eta"] == 8.0),
+        sub = sorted((r for r in rows if r["scaling"] == "laplace" and r["precondition"] == pc and r["eta"] == PAPER_ETA),
                      key=lambda r: r["cells"])
         if {r["rings"] for r in sub if r["comparable"]} >= {10, 57}:
             b = exponent(sub, "relax_per_time")
             lines.append(f"  exponent L = 10..57, size-scaled, precondition {pc}: {b:.2f} "
                          f"(target <= {TARGET_EXPONENT}: {'met' if b <= TARGET_EXPONENT else 'NOT met'})")
         for r in rows:
-            if r["rings"] == 40 and r["scaling"] == "none" and r["precondition"] == pc and r["eta"] == 8.0:
+            if r["rings"] == 40 and r["scaling"] == "none" and r["precondition"] == pc and r["eta"] == PAPER_ETA:
                 ok = r["hard_time_share"] <= TARGET_HARD_SHARE_L40
                 lines.append(f"  hard-step share at L = 40, paper P, precondition {pc}: {r['hard_time_share']:.2f} "
                              f"(target <= {TARGET_HARD_SHARE_L40}: {'met' if ok else 'NOT met'})")
@@ -165,7 +166,7 @@ def main() -> int:
     ap.add_argument("--rings", nargs="*", type=int, default=[10, 20, 40, 57])
     ap.add_argument("--scaling", nargs="*", default=["laplace", "none"], choices=["laplace", "none"])
     ap.add_argument("--precondition", nargs="*", default=["auto"], choices=["auto", "hessian", "none"])
-    ap.add_argument("--eta", nargs="*", type=float, default=[8.0],
+    ap.add_argument("--eta", nargs="*", type=float, default=[PAPER_ETA],
                     help="feedback strengths (the paper scene's is 8; 0 grows without feedback, no locking)")
     ap.add_argument("--fresh", action="store_true", help="rerun runs already in benchmarks/out/")
     ap.add_argument("--report", action="store_true", help="only print from the runs already made")
