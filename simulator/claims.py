@@ -127,16 +127,7 @@ def evaluate_at(runs: dict, params: dict, area: float) -> list[dict]:
                        ", ".join(_fmt(d) for d in diffs)))
 
     # 4 h rises with eta, A_p nearly unchanged
-    h_eta = [_at(eta[e], "height", a1) for e in etas]
-    ap_eta = [_at(eta[e], "area_primordium", a1) for e in etas]
-    spread = (np.nanmax(ap_eta) - np.nanmin(ap_eta)) / ap_eta[0]
-    rho = _rho(etas, h_eta)
-    rows.append(_claim(4, "At r_g 4.8, h rises with eta while the primordial area stays nearly unchanged",
-                       "Spearman rho of h vs eta; (max - min) of A_p over eta / A_p(eta 0)",
-                       "h rising, A_p ~constant",
-                       [_part("rho(h)", rho, ">", T["c4_rho"]), _part("A_p spread", spread, "<", T["c4_area_spread"])],
-                       f"rho {_fmt(rho, 2)}, A_p spread {_fmt(spread)} "
-                       f"(h {', '.join(_fmt(x) for x in h_eta)}; A_p {', '.join(_fmt(x) for x in ap_eta)})"))
+    rows.append(claim_4(eta, a1, T))
 
     # 5 boundary stresses at the snapshot
     so = np.array([_at(eta[e], "boundary_stress_orthoradial", a1) for e in etas])
@@ -218,16 +209,10 @@ def evaluate_at(runs: dict, params: dict, area: float) -> list[dict]:
         rows.append(_claim(10, "E~ claim", "missing runs", "", [_part("E~_o", float("nan"), ">", 0.0)], "no cell data"))
 
     # 11 r_g 4.8 with eta 8 reaches the height of the eta-0 run whose fitted r_g is nearest 9.6
-    h_fb = _at(eta[efb], "height", a1)
     fits = {k: float(np.nanmean([analysis.fitted_growth_ratio(r.summary)["r_g"] for r in v])) for k, v in rg.items()}
     k_ref = min(fits, key=lambda k: abs(fits[k] - c["rg_reference"]))
-    h_ref = _at(rg[k_ref], "height", a1)
-    rel11 = abs(h_fb - h_ref) / h_ref
-    rows.append(_claim(11, "r_g 4.8 with eta 8 reaches the height r_g 9.6 reaches without feedback (paper h = 1.6)",
-                       f"h: r_g 4.8 eta {efb:g} vs the eta-0 run of fitted r_g nearest {c['rg_reference']:g}",
-                       "equal, h = 1.6", [_part("relative difference", rel11, "<", T["c11_relative_difference"])],
-                       f"{_fmt(h_fb)} vs {_fmt(h_ref)} (kappa_f {k_ref:g}, fitted r_g {_fmt(fits[k_ref])})",
-                       "the paper's absolute h = 1.6 is reported, not tested"))
+    rows.append(claim_11(eta[efb], efb, rg[k_ref], a1, T, c["rg_reference"],
+                         f"kappa_f {k_ref:g}, fitted r_g {_fmt(fits[k_ref])}"))
 
     # 12 Table S2
     from .tables import table_s2
@@ -294,13 +279,73 @@ def evaluate_at(runs: dict, params: dict, area: float) -> list[dict]:
                        [_part("smallest rise", step, ">", 0.0)], ", ".join(_fmt(x) for x in resp)))
 
     # 17 feedback leaves the fitted growth ratio unchanged
-    rgs = [float(np.nanmean([analysis.fitted_growth_ratio(r.summary)["r_g"] for r in eta[e_]])) for e_ in etas]
-    sp17 = (np.nanmax(rgs) - np.nanmin(rgs)) / rgs[0]
-    rows.append(_claim(17, "Feedback leaves the growth rates of primordium and meristem unaffected (r_g fixed)",
-                       "(max - min) of the fitted r_g over eta / r_g(eta 0), r_g 4.8 rates", "r_g fixed",
-                       [_part("r_g spread", sp17, "<", T["c17_rg_spread"])],
-                       f"spread {_fmt(sp17)} (r_g {', '.join(_fmt(x) for x in rgs)})"))
+    rows.append(claim_17(eta, T))
     return rows
+
+
+def claim_4(eta: dict, area: float, T: dict) -> dict:
+    """Claim 4 on the r_g 4.8 runs ``eta`` (eta -> replicate runs, rising eta; the first is the
+    reference), read at tissue area ``area``, with the thresholds ``T``."""
+    etas = list(eta)
+    h_eta = [_at(eta[e], "height", area) for e in etas]
+    ap_eta = [_at(eta[e], "area_primordium", area) for e in etas]
+    spread = (np.nanmax(ap_eta) - np.nanmin(ap_eta)) / ap_eta[0]
+    rho = _rho(etas, h_eta)
+    return _claim(4, "At r_g 4.8, h rises with eta while the primordial area stays nearly unchanged",
+                  "Spearman rho of h vs eta; (max - min) of A_p over eta / A_p(eta 0)",
+                  "h rising, A_p ~constant",
+                  [_part("rho(h)", rho, ">", T["c4_rho"]), _part("A_p spread", spread, "<", T["c4_area_spread"])],
+                  f"rho {_fmt(rho, 2)}, A_p spread {_fmt(spread)} "
+                  f"(h {', '.join(_fmt(x) for x in h_eta)}; A_p {', '.join(_fmt(x) for x in ap_eta)})")
+
+
+def claim_11(feedback: list, eta_feedback: float, reference: list, area: float, T: dict,
+             rg_reference: float, reference_note: str) -> dict:
+    """Claim 11: the r_g 4.8 runs at ``eta_feedback`` against the eta-0 ``reference`` runs (the
+    fitted r_g nearest ``rg_reference``, described by ``reference_note``), at tissue area ``area``."""
+    h_fb = _at(feedback, "height", area)
+    h_ref = _at(reference, "height", area)
+    rel11 = abs(h_fb - h_ref) / h_ref
+    return _claim(11, "r_g 4.8 with eta 8 reaches the height r_g 9.6 reaches without feedback (paper h = 1.6)",
+                  f"h: r_g 4.8 eta {eta_feedback:g} vs the eta-0 run of fitted r_g nearest {rg_reference:g}",
+                  "equal, h = 1.6", [_part("relative difference", rel11, "<", T["c11_relative_difference"])],
+                  f"{_fmt(h_fb)} vs {_fmt(h_ref)} ({reference_note})",
+                  "the paper's absolute h = 1.6 is reported, not tested")
+
+
+def claim_17(eta: dict, T: dict) -> dict:
+    """Claim 17 on the r_g 4.8 runs ``eta`` (eta -> replicate runs; the first is the reference)."""
+    rgs = [float(np.nanmean([analysis.fitted_growth_ratio(r.summary)["r_g"] for r in eta[e_]])) for e_ in eta]
+    sp17 = (np.nanmax(rgs) - np.nanmin(rgs)) / rgs[0]
+    return _claim(17, "Feedback leaves the growth rates of primordium and meristem unaffected (r_g fixed)",
+                  "(max - min) of the fitted r_g over eta / r_g(eta 0), r_g 4.8 rates", "r_g fixed",
+                  [_part("r_g spread", sp17, "<", T["c17_rg_spread"])],
+                  f"spread {_fmt(sp17)} (r_g {', '.join(_fmt(x) for x in rgs)})")
+
+
+def feedback_claims(eta: dict, eta_feedback: float, reference: list, area: float, T: dict,
+                    rg_reference: float = 9.6) -> list[dict]:
+    """Claims 4, 11 and 17, the three the locking decides, on a grid of one's own.
+
+    Parameters
+    ----------
+    eta : dict
+        eta -> replicate runs (objects with a ``summary`` table) at the r_g 4.8 rates, rising
+        eta, eta 0 first.
+    eta_feedback : float
+        The eta of claim 11's feedback run (a key of ``eta``).
+    reference : list
+        Claim 11's eta-0 runs at the rates whose fitted r_g is near ``rg_reference``.
+    area : float
+        The tissue area the claims are read at (A_T 850 on the L = 10 dome).
+    T : dict
+        The thresholds, ``config.yaml``'s ``claims.thresholds`` values by name.
+    """
+    fit = float(np.nanmean([analysis.fitted_growth_ratio(r.summary)["r_g"] for r in reference]))
+    return [claim_4(eta, area, T),
+            claim_11(eta[eta_feedback], eta_feedback, reference, area, T, rg_reference,
+                     f"fitted r_g {_fmt(fit)}"),
+            claim_17(eta, T)]
 
 
 def _seeds(runs: dict) -> list[int]:

@@ -31,6 +31,7 @@ SMOKE: dict[str, list[list[str]]] = {
                               ["run", "{tmp}/steps.npz", "--step", "2", "--out", "{tmp}/sbplx",
                                "--max-evaluations", "2000", "--every", "1000"],
                               ["report", "{tmp}/steps.npz", "{tmp}/sbplx", "--csv", "{tmp}/report.csv"]],
+    "authors_whole_run.py": [["--smoke", "--out", "{tmp}/whole"]],
     "benchmark.py": [["--smoke"]],
     "factorisation.py": [["--rings", "3", "--repeat", "1", "--source", "exact"]],
     "kernel_spread.py": [["--rings", "3", "--seeds", "1", "2", "--arm", "smoke", "stop.max_steps=2"]],
@@ -338,3 +339,18 @@ def test_factorisation_smoke():
     assert any(name.startswith("CHOLMOD via cvxopt (supernodal)") for name, *_ in rows), out
     assert all(float(res) < 1e-8 for *_, res in rows), out
 
+
+
+def test_authors_whole_run_smoke(tmp_path):
+    out = run("authors_whole_run.py", tmp=tmp_path)
+    # both arms ran every setting one step, and the three claims were applied to each arm
+    for method in ("lbfgs", "sbplx"):
+        for setting in ("rg4.8-eta0", "rg4.8-eta8", "rg9.6-eta0"):
+            assert (tmp_path / "whole" / f"L3_{method}_{setting}_s1" / "summary.parquet").exists()
+        for claim in (4, 11, 17):
+            assert re.search(rf"^\s*{method}\s+{claim}\s+(True|False)", out, re.M), f"no claim {claim} row for {method}:\n{out}"
+    runs = pd.read_csv(tmp_path / "whole" / "report.csv")
+    assert len(runs) == 6 and (runs["steps"] >= 1).all() and (runs["evaluations"] > 0).all()
+    # the derivative-free arm needs far more evaluations for the same steps: the arms really differ
+    ev = runs.pivot(index="setting", columns="method", values="evaluations")
+    assert (ev["sbplx"] > 100 * ev["lbfgs"]).all(), runs
