@@ -249,3 +249,21 @@ def test_seed_spread_reads_the_same_part_in_every_seed():
     assert r4["binding"] == "A_p spread"
     assert r4["value_max"] == pytest.approx(0.2, rel=1e-6) and np.isfinite(r4["value_sd"])
     assert "parts" not in C.evaluate(a, p)
+
+
+def test_feedback_claims_on_a_reduced_grid_match_the_full_evaluation():
+    """claims.feedback_claims (the authors'-relaxation study's grid: eta 0 and 8 and claim 11's
+    reference) gives the rows evaluate_at gives when the eta grid holds only those runs."""
+    runs = paper_like()
+    h8 = runs["eta"][4].summary["height"].iloc[-1]
+    runs["eta"] = [runs["eta"][0], run(eta=8.0, h_end=h8, ap_end=58.0, rg=6.5)]   # A_p 50 -> 58, r_g 5 -> 6.5
+    runs["rg"][5] = run(kf=0.75, ks=0.05, h_end=h8 * 1.1, rg=9.6)
+    full = by_claim(C.evaluate_at(runs, params(), A1))
+    T = {k: float(v["value"]) for k, v in params()["claims"]["thresholds"].items()}
+    reduced = by_claim(C.feedback_claims({0.0: [runs["eta"][0]], 8.0: [runs["eta"][1]]}, 8.0, [runs["rg"][5]], A1, T))
+    assert sorted(reduced) == [4, 11, 17]
+    for n in (4, 11, 17):
+        assert reduced[n]["value"] == full[n]["value"] and reduced[n]["pass"] == full[n]["pass"]
+    assert reduced[4]["value"] == pytest.approx(0.16, rel=1e-9) and not reduced[4]["pass"]
+    assert reduced[11]["value"] == pytest.approx(0.1 / 1.1, rel=1e-9) and reduced[11]["pass"]
+    assert reduced[17]["value"] == pytest.approx(0.3, rel=1e-4) and not reduced[17]["pass"]
