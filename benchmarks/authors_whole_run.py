@@ -1,7 +1,7 @@
 """Whole runs under the authors' relaxation (SubPlex) against ours (L-BFGS), judged on claims 4, 11, 17.
 
     python benchmarks/authors_whole_run.py run [--rings 5] [--seeds 1 2 3] [--jobs 2]
-    python benchmarks/authors_whole_run.py report [--rings 5] [--csv OUT.csv]
+    python benchmarks/authors_whole_run.py report [--rings 5] [--csv OUT.csv] [--figure OUT.png]
     python benchmarks/authors_whole_run.py --smoke [--out DIR]   # L = 3, one growth step per arm (CI)
 
 Each run is the paper's scene (benchmarks/profile.py ``paper_scene``: Heun dt 4, A_T x 850/665,
@@ -177,11 +177,53 @@ def report(rings: int, out: Path, csv: Path | None = None) -> pd.DataFrame:
     return table
 
 
+def figure(rings: int, out: Path, png: Path) -> None:
+    """Height and locked meristem fraction against A_T, seed mean and +-1 sd, both arms."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from simulator import analysis
+    from simulator.plots import common
+
+    common.apply_style()
+    fig, axes = plt.subplots(1, 2, figsize=(7.2, 2.9), constrained_layout=True)
+    colour = {"rg4.8-eta0": common.OI_SKY, "rg4.8-eta8": common.OI_PURPLE, "rg9.6-eta0": "0.35"}
+    label = {"rg4.8-eta0": r"$r_g$ 4.8, $\eta$ 0", "rg4.8-eta8": r"$r_g$ 4.8, $\eta$ 8",
+             "rg9.6-eta0": r"claim 11's reference, $\eta$ 0"}
+    rows = []
+    for method, style in (("lbfgs", "-"), ("sbplx", "--")):
+        for s in SETTINGS:
+            runs = _runs(out, rings, method, s)
+            if not runs:
+                continue
+            a0 = float(runs[0].summary["area_total"].iloc[0])
+            g = np.linspace(a0, a0 * AREA_RATIO, 30)
+            band = analysis.replicate_band([analysis.on_area_grid(r.summary, g, ["height", "locked_meristem"])
+                                            for r in runs])
+            band["replicates"] = len(runs)
+            for ax, col in zip(axes, ("height", "locked_meristem")):
+                common.plot_band(ax, band, col, color=colour[s], ls=style,
+                                 label=f"{label[s]}, {'L-BFGS' if method == 'lbfgs' else 'SubPlex'}")
+            rows.append(band.assign(method=method, setting=s))
+    axes[0].set(xlabel=r"tissue area $A_T$", ylabel="primordium height $h$")
+    axes[1].set(xlabel=r"tissue area $A_T$", ylabel="locked fraction of the meristem")
+    axes[0].legend(fontsize=6, frameon=False)
+    fig.suptitle(f"Whole runs relaxed by L-BFGS (solid) and by the authors' SubPlex (dashed), L = {rings}",
+                 fontsize=8)
+    png.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(png, metadata={"Software": None})
+    plt.close(fig)
+    pd.concat(rows).to_csv(png.with_suffix(".csv"), index=False)
+
+
 def smoke(out: Path) -> None:
     """L = 3, one growth step of every (method, setting) for seed 1: the code path, not a result;
     the per-run table goes to ``out``/report.csv."""
     run(3, [1], 2, out, max_time=4.0)
     table = report(3, out, out / "report.csv")
+    figure(3, out, out / "whole.png")
     if len(table) != 2 * 3:
         raise SystemExit(f"smoke: expected 3 claims under 2 arms, got {len(table)} rows")
 
@@ -198,6 +240,7 @@ def main(argv=None) -> None:
     ap.add_argument("--settings", nargs="+", choices=list(SETTINGS), help="these, in this order (default: all)")
     ap.add_argument("--out", type=Path, default=OUT)
     ap.add_argument("--csv", type=Path)
+    ap.add_argument("--figure", type=Path, help="report: also draw h and the locked meristem fraction (PNG, and its CSV)")
     ap.add_argument("--smoke", action="store_true")
     a = ap.parse_args(argv)
     if a.smoke:
@@ -206,6 +249,8 @@ def main(argv=None) -> None:
         run(a.rings, a.seeds, a.jobs, a.out, settings=a.settings)
     elif a.what == "report":
         report(a.rings, a.out, a.csv)
+        if a.figure:
+            figure(a.rings, a.out, a.figure)
     else:
         ap.error("say run or report, or --smoke")
 

@@ -354,3 +354,6 @@ def test_authors_whole_run_smoke(tmp_path):
     # the derivative-free arm needs far more evaluations for the same steps: the arms really differ
     ev = runs.pivot(index="setting", columns="method", values="evaluations")
     assert (ev["sbplx"] > 100 * ev["lbfgs"]).all(), runs
+    drawn = pd.read_csv(tmp_path / "whole" / "whole.csv")
+    assert (tmp_path / "whole" / "whole.png").stat().st_size > 0
+    assert set(drawn["method"]) == {"lbfgs", "sbplx"} and set(drawn["setting"]) == set(ev.index)
