@@ -1,18 +1,20 @@
 """Whole runs under the authors' relaxation (SubPlex) against ours (L-BFGS), judged on claims 4, 11, 17.
 
-    python benchmarks/authors_whole_run.py run [--rings 5] [--seeds 1 2 3] [--jobs 2]
-    python benchmarks/authors_whole_run.py report [--rings 5] [--csv OUT.csv] [--figure OUT.png]
+    python benchmarks/authors_whole_run.py run [--rings 5] [--integrator euler] [--seeds 1 2 3] [--jobs 2]
+    python benchmarks/authors_whole_run.py report [--rings 5] [--integrator euler] [--seeds 1 2] [--csv OUT.csv] [--figure OUT.png]
     python benchmarks/authors_whole_run.py --smoke [--out DIR]   # L = 3, one growth step per arm (CI)
 
-Each run is the paper's scene (benchmarks/profile.py ``paper_scene``: Heun dt 4, A_T x 850/665,
+Each run is the paper's scene (benchmarks/profile.py ``paper_scene``: dt 4, A_T x 850/665,
 feedback in every cell, the primordium at the L = 10 dome's relative place) at ``--rings`` rings,
 size-scaled (``mechanics.size_scaling: laplace``, the L = 10 dome's mechanical regime), in three
 settings: r_g 4.8 rates at eta 0 and at eta 8, and the eta-0 run at kappa_f 0.7, kappa_s 0.05 that
 claim 11 compares with (the rg-sweep run whose fitted r_g is nearest 9.6 at L = 10). Every
 setting runs twice, relaxed by our L-BFGS (the default settings) and by NLopt's SubPlex as the
 authors ran it (xtol_abs 1e-5, initial step 1e-3, no evaluation cap; 1 h per relaxation at most),
-for each seed of ``--seeds``. Integrator, growth law and stop are the same in both arms, so the
-relaxation is the only difference. A run already in benchmarks/out/authors_whole/ is read, not
+for each seed of ``--seeds``. The integrator is ``--integrator`` in both arms: Euler (the authors'
+engine's, one relaxation per growth step; the default here, as SubPlex makes a relaxation cost a
+minute) or the pipeline's Heun (two relaxations per step, and step rejections at eta 8). Growth
+law and stop are the same in both arms, so the relaxation is the only difference. A run already in benchmarks/out/authors_whole/ is read, not
 rerun; an interrupted one resumes from its checkpoint.
 
 ``report`` applies claims 4, 11 and 17 (simulator.claims, thresholds of config/config.yaml) to each
@@ -48,11 +50,14 @@ RELAX = {"lbfgs": {},
 AREA_RATIO = 850.0 / 665.0
 
 
-def folder(out: Path, rings: int, method: str, setting: str, seed: int) -> Path:
-    return out / f"L{rings}_{method}_{setting}_s{seed}"
+INTEGRATORS = ("euler", "heun")
 
 
-def scene_of(rings: int, method: str, setting: str, seed: int, max_time: float | None = None):
+def folder(out: Path, rings: int, integrator: str, method: str, setting: str, seed: int) -> Path:
+    return out / f"L{rings}_{integrator}_{method}_{setting}_s{seed}"
+
+
+def scene_of(rings: int, integrator: str, method: str, setting: str, seed: int, max_time: float | None = None):
     from profile import paper_scene
 
     g = SETTINGS[setting]
@@ -60,7 +65,7 @@ def scene_of(rings: int, method: str, setting: str, seed: int, max_time: float |
 
     data = dict(paper_scene(rings, {"size_scaling": "laplace"}, RELAX[method], eta=g["eta"], max_time=max_time).data)
     data["name"], data["seed"] = f"authors-whole-{method}-{setting}", seed
-    data["growth"] = {**data["growth"], "kappa_f": g["kappa_f"], "kappa_s": g["kappa_s"]}
+    data["growth"] = {**data["growth"], "kappa_f": g["kappa_f"], "kappa_s": g["kappa_s"], "integrator": integrator}
     return validate(data)
 
 
@@ -69,7 +74,7 @@ def worker(arg: dict) -> None:
     from simulator.run import simulate
 
     out = Path(arg["folder"])
-    scene = scene_of(arg["rings"], arg["method"], arg["setting"], arg["seed"], arg.get("max_time"))
+    scene = scene_of(arg["rings"], arg["integrator"], arg["method"], arg["setting"], arg["seed"], arg.get("max_time"))
     t0 = time.process_time()
     partial = (out / "run.json").exists()
     simulate(scene, out, resume=partial, progress=False, keep_partial=True, checkpoint_every=1)
@@ -92,15 +97,15 @@ def _busy(f: Path) -> bool:
         return True
 
 
-def run(rings: int, seeds: list[int], jobs: int, out: Path, max_time: float | None = None,
+def run(rings: int, integrator: str, seeds: list[int], jobs: int, out: Path, max_time: float | None = None,
         settings: list[str] | None = None) -> None:
     """Every (method, setting, seed) not already done (``settings`` in this order, all by
     default), every L-BFGS run first, ``jobs`` at a time. A run whose folder is locked by a
     running simulation is left to it."""
     order = settings or list(SETTINGS)
     todo = [("lbfgs", s, seed) for seed in seeds for s in order] + [("sbplx", s, seed) for seed in seeds for s in order]
-    todo = [t for t in todo if not (folder(out, rings, *t) / "benchmark.json").exists()
-            and not _busy(folder(out, rings, *t))]
+    todo = [t for t in todo if not (folder(out, rings, integrator, *t) / "benchmark.json").exists()
+            and not _busy(folder(out, rings, integrator, *t))]
     running: list[subprocess.Popen] = []
     others = [f for f in out.glob("L*_*_s*") if _busy(f)]   # runs of another runner share the jobs
     for m, s, seed in todo:
@@ -108,9 +113,9 @@ def run(rings: int, seeds: list[int], jobs: int, out: Path, max_time: float | No
             running = [p for p in running if p.poll() is None]
             others = [f for f in others if _busy(f)]
             time.sleep(5)
-        f = folder(out, rings, m, s, seed)
+        f = folder(out, rings, integrator, m, s, seed)
         f.parent.mkdir(parents=True, exist_ok=True)
-        arg = json.dumps({"rings": rings, "method": m, "setting": s, "seed": seed, "folder": str(f),
+        arg = json.dumps({"rings": rings, "integrator": integrator, "method": m, "setting": s, "seed": seed, "folder": str(f),
                           "max_time": max_time})
         log = open(f.parent / f"{f.name}.log", "w")
         running.append(subprocess.Popen([sys.executable, __file__, "_worker", arg], stdout=log, stderr=log))
@@ -119,16 +124,20 @@ def run(rings: int, seeds: list[int], jobs: int, out: Path, max_time: float | No
         p.wait()
 
 
-def _runs(out: Path, rings: int, method: str, setting: str) -> list[SimpleNamespace]:
+def _runs(out: Path, rings: int, integrator: str, method: str, setting: str,
+          seeds: list[int] | None = None) -> list[SimpleNamespace]:
     runs = []
-    for f in sorted(out.glob(f"L{rings}_{method}_{setting}_s*")):
-        if (f / "summary.parquet").exists():
+    for f in sorted(out.glob(f"L{rings}_{integrator}_{method}_{setting}_s*")):
+        if seeds is not None and int(f.name.rsplit("_s", 1)[1]) not in seeds:
+            continue
+        if (f / "summary.parquet").exists() and (f / "benchmark.json").exists():
             runs.append(SimpleNamespace(summary=pd.read_parquet(f / "summary.parquet"), folder=f,
                                         status=json.loads((f / "run.json").read_text()).get("status")))
     return runs
 
 
-def report(rings: int, out: Path, csv: Path | None = None) -> pd.DataFrame:
+def report(rings: int, integrator: str, out: Path, csv: Path | None = None,
+           seeds: list[int] | None = None) -> pd.DataFrame:
     """Claims 4, 11 and 17 under each arm, and the per-seed numbers behind them."""
     import yaml
 
@@ -138,7 +147,7 @@ def report(rings: int, out: Path, csv: Path | None = None) -> pd.DataFrame:
     T = {k: float(v["value"]) for k, v in params["claims"]["thresholds"].items()}
     rows, verdicts = [], []
     for method in RELAX:
-        by = {s: _runs(out, rings, method, s) for s in SETTINGS}
+        by = {s: _runs(out, rings, integrator, method, s, seeds) for s in SETTINGS}
         if not all(by.values()):
             continue
         a1 = float(by["rg4.8-eta0"][0].summary["area_total"].iloc[0]) * AREA_RATIO
@@ -177,7 +186,7 @@ def report(rings: int, out: Path, csv: Path | None = None) -> pd.DataFrame:
     return table
 
 
-def figure(rings: int, out: Path, png: Path) -> None:
+def figure(rings: int, integrator: str, out: Path, png: Path, seeds: list[int] | None = None) -> None:
     """Height and locked meristem fraction against A_T, seed mean and +-1 sd, both arms."""
     import matplotlib
 
@@ -195,7 +204,7 @@ def figure(rings: int, out: Path, png: Path) -> None:
     rows = []
     for method, style in (("lbfgs", "-"), ("sbplx", "--")):
         for s in SETTINGS:
-            runs = _runs(out, rings, method, s)
+            runs = _runs(out, rings, integrator, method, s, seeds)
             if not runs:
                 continue
             a0 = float(runs[0].summary["area_total"].iloc[0])
@@ -210,7 +219,8 @@ def figure(rings: int, out: Path, png: Path) -> None:
     axes[0].set(xlabel=r"tissue area $A_T$", ylabel="primordium height $h$")
     axes[1].set(xlabel=r"tissue area $A_T$", ylabel="locked fraction of the meristem")
     axes[0].legend(fontsize=6, frameon=False)
-    fig.suptitle(f"Whole runs relaxed by L-BFGS (solid) and by the authors' SubPlex (dashed), L = {rings}",
+    fig.suptitle(f"Whole runs relaxed by L-BFGS (solid) and by the authors' SubPlex (dashed), L = {rings}, "
+                 f"{integrator.capitalize()} dt 4",
                  fontsize=8)
     png.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(png, metadata={"Software": None})
@@ -221,9 +231,9 @@ def figure(rings: int, out: Path, png: Path) -> None:
 def smoke(out: Path) -> None:
     """L = 3, one growth step of every (method, setting) for seed 1: the code path, not a result;
     the per-run table goes to ``out``/report.csv."""
-    run(3, [1], 2, out, max_time=4.0)
-    table = report(3, out, out / "report.csv")
-    figure(3, out, out / "whole.png")
+    run(3, "euler", [1], 2, out, max_time=4.0)
+    table = report(3, "euler", out, out / "report.csv")
+    figure(3, "euler", out, out / "whole.png")
     if len(table) != 2 * 3:
         raise SystemExit(f"smoke: expected 3 claims under 2 arms, got {len(table)} rows")
 
@@ -235,7 +245,9 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("what", nargs="?", choices=["run", "report"])
     ap.add_argument("--rings", type=int, default=5)
-    ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
+    ap.add_argument("--seeds", type=int, nargs="+", help="run: these seeds (default 1 2 3); report: only these")
+    ap.add_argument("--integrator", choices=INTEGRATORS, default="euler",
+                    help="growth.integrator of both arms, dt 4 (default euler: one relaxation per step)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--settings", nargs="+", choices=list(SETTINGS), help="these, in this order (default: all)")
     ap.add_argument("--out", type=Path, default=OUT)
@@ -246,11 +258,11 @@ def main(argv=None) -> None:
     if a.smoke:
         smoke(a.out if a.out != OUT else ROOT / "benchmarks" / "out" / "authors_whole-smoke")
     elif a.what == "run":
-        run(a.rings, a.seeds, a.jobs, a.out, settings=a.settings)
+        run(a.rings, a.integrator, a.seeds or [1, 2, 3], a.jobs, a.out, settings=a.settings)
     elif a.what == "report":
-        report(a.rings, a.out, a.csv)
+        report(a.rings, a.integrator, a.out, a.csv, a.seeds)
         if a.figure:
-            figure(a.rings, a.out, a.figure)
+            figure(a.rings, a.integrator, a.out, a.figure, a.seeds)
     else:
         ap.error("say run or report, or --smoke")
 

@@ -346,7 +346,7 @@ def test_authors_whole_run_smoke(tmp_path):
     # both arms ran every setting one step, and the three claims were applied to each arm
     for method in ("lbfgs", "sbplx"):
         for setting in ("rg4.8-eta0", "rg4.8-eta8", "rg9.6-eta0"):
-            assert (tmp_path / "whole" / f"L3_{method}_{setting}_s1" / "summary.parquet").exists()
+            assert (tmp_path / "whole" / f"L3_euler_{method}_{setting}_s1" / "summary.parquet").exists()
         for claim in (4, 11, 17):
             assert re.search(rf"^\s*{method}\s+{claim}\s+(True|False)", out, re.M), f"no claim {claim} row for {method}:\n{out}"
     runs = pd.read_csv(tmp_path / "whole" / "report.csv")
