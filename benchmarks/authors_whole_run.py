@@ -127,7 +127,7 @@ def run(rings: int, integrator: str, seeds: list[int], jobs: int, out: Path, max
 def _runs(out: Path, rings: int, integrator: str, method: str, setting: str,
           seeds: list[int] | None = None) -> list[SimpleNamespace]:
     runs = []
-    for f in sorted(out.glob(f"L{rings}_{integrator}_{method}_{setting}_s*")):
+    for f in sorted(p for p in out.glob(f"L{rings}_{integrator}_{method}_{setting}_s*") if p.is_dir()):
         if seeds is not None and int(f.name.rsplit("_s", 1)[1]) not in seeds:
             continue
         if (f / "summary.parquet").exists() and (f / "benchmark.json").exists():
@@ -148,10 +148,18 @@ def report(rings: int, integrator: str, out: Path, csv: Path | None = None,
     rows, verdicts = [], []
     for method in RELAX:
         by = {s: _runs(out, rings, integrator, method, s, seeds) for s in SETTINGS}
-        if not all(by.values()):
+        reference = "own"
+        if method != "lbfgs" and not by["rg9.6-eta0"]:
+            # claim 11's eta-0 reference relaxed by L-BFGS: at eta 0 nothing locks, and the two
+            # arms end within 1e-4 of h of each other (the r_g 4.8 eta-0 pairs, printed below)
+            by["rg9.6-eta0"], reference = _runs(out, rings, integrator, "lbfgs", "rg9.6-eta0", seeds), "lbfgs"
+        first = next((runs[0] for runs in by.values() if runs), None)
+        if first is None:
             continue
-        a1 = float(by["rg4.8-eta0"][0].summary["area_total"].iloc[0]) * AREA_RATIO
+        a1 = float(first.summary["area_total"].iloc[0]) * AREA_RATIO   # the same relaxed dome in every run
         for s, runs in by.items():
+            if s == "rg9.6-eta0" and reference != "own":
+                continue
             for r in runs:
                 t = r.summary
                 last = t.iloc[-1]
@@ -164,10 +172,13 @@ def report(rings: int, integrator: str, out: Path, csv: Path | None = None,
                              "locked_all": analysis.value_at_area(t, "locked_all", a1),
                              "steps": int(last["step"]), "relax_seconds": analysis.relax_seconds(t),
                              "evaluations": analysis.relax_evaluations(t)})
+        if not all(by.values()):
+            continue
         eta = {0.0: by["rg4.8-eta0"], 8.0: by["rg4.8-eta8"]}
         for c in claims.feedback_claims(eta, 8.0, by["rg9.6-eta0"], a1, T):
             verdicts.append({"method": method, "claim": c["claim"], "holds": c["pass"], "binding": c["binding"],
-                             "value": c["value"], "threshold": c["threshold"], "measured": c["measured"]})
+                             "value": c["value"], "threshold": c["threshold"], "measured": c["measured"],
+                             "claim_11_reference": reference})
     per_run = pd.DataFrame(rows)
     table = pd.DataFrame(verdicts)
     if csv is not None:
@@ -181,6 +192,12 @@ def report(rings: int, integrator: str, out: Path, csv: Path | None = None,
             for key in mean.index:
                 print(f"  {key[0]:6s} {key[1]:11s} n={n[key]}  " + "  ".join(
                     f"{c} {mean.loc[key, c]:.4g} ({sd.loc[key, c]:.2g})" for c in mean.columns))
+        if len(per_run) and set(per_run["method"]) == {"lbfgs", "sbplx"}:
+            cols = ["h", "A_p", "r_g", "locked_meristem"]
+            pair = per_run.pivot_table(index=["setting", "seed"], columns="method", values=cols)
+            diff = pd.DataFrame({c: pair[(c, "sbplx")] - pair[(c, "lbfgs")] for c in cols}).dropna()
+            print("\nSubPlex - L-BFGS, same scene and seed:")
+            print(diff.to_string(float_format=lambda x: f"{x:+.3g}"))
         print()
         print(table.to_string(index=False))
     return table
