@@ -194,8 +194,8 @@ def report(rings: int, integrator: str, out: Path, csv: Path | None = None,
                     f"{c} {mean.loc[key, c]:.4g} ({sd.loc[key, c]:.2g})" for c in mean.columns))
         if len(per_run) and set(per_run["method"]) == {"lbfgs", "sbplx"}:
             cols = ["h", "A_p", "r_g", "locked_meristem"]
-            pair = per_run.pivot_table(index=["setting", "seed"], columns="method", values=cols)
-            diff = pd.DataFrame({c: pair[(c, "sbplx")] - pair[(c, "lbfgs")] for c in cols}).dropna()
+            arm = {m: per_run[per_run["method"] == m].set_index(["setting", "seed"])[cols] for m in ("lbfgs", "sbplx")}
+            diff = (arm["sbplx"] - arm["lbfgs"]).dropna(how="all")
             print("\nSubPlex - L-BFGS, same scene and seed:")
             print(diff.to_string(float_format=lambda x: f"{x:+.3g}"))
         print()
