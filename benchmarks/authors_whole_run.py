@@ -198,6 +198,10 @@ def report(rings: int, integrator: str, out: Path, csv: Path | None = None,
             diff = (arm["sbplx"] - arm["lbfgs"]).dropna(how="all")
             print("\nSubPlex - L-BFGS, same scene and seed:")
             print(diff.to_string(float_format=lambda x: f"{x:+.3g}"))
+        paired = paired_steps(rings, integrator, out)
+        if len(paired):
+            print("\nSubPlex runs (finished or not) against L-BFGS, step by step over the steps both have:")
+            print(paired.to_string(index=False, float_format=lambda x: f"{x:.3g}"))
         print()
         print(table.to_string(index=False))
     return table
@@ -243,6 +247,37 @@ def figure(rings: int, integrator: str, out: Path, png: Path, seeds: list[int] |
     fig.savefig(png, metadata={"Software": None})
     plt.close(fig)
     pd.concat(rows).to_csv(png.with_suffix(".csv"), index=False)
+
+
+def _steps(f: Path) -> pd.DataFrame | None:
+    """The tissue rows a run has written, finished (tissue.parquet) or not (its parts)."""
+    if (f / "tissue.parquet").exists():
+        return pd.read_parquet(f / "tissue.parquet")
+    parts = sorted((f / "parts").glob("tissue-*.parquet"))
+    return pd.concat([pd.read_parquet(p) for p in parts], ignore_index=True) if parts else None
+
+
+def paired_steps(rings: int, integrator: str, out: Path) -> pd.DataFrame:
+    """Every SubPlex run, finished or not, step by step against the L-BFGS run of the same scene
+    and seed, over the steps both have: the largest |dh| and relative |dh|, and the steps at
+    which the locked fraction of the meristem differs."""
+    rows = []
+    for f in sorted(p for p in out.glob(f"L{rings}_{integrator}_sbplx_*_s*") if p.is_dir()):
+        s, ref = _steps(f), _steps(Path(str(f).replace("_sbplx_", "_lbfgs_")))
+        if s is None or ref is None:
+            continue
+        n = min(len(s), len(ref))
+        dh = np.abs(s["height"].to_numpy()[:n] - ref["height"].to_numpy()[:n])
+        differ = np.flatnonzero(s["locked_meristem"].to_numpy()[:n] != ref["locked_meristem"].to_numpy()[:n])
+        rows.append({"run": f.name, "finished": (f / "benchmark.json").exists(), "steps": len(s),
+                     "lbfgs_steps": len(ref), "area": float(s["area_total"].iloc[n - 1]),
+                     "dh_max": float(dh.max()), "dh_rel_max": float((dh / ref["height"].to_numpy()[:n]).max()),
+                     "lock_differs_at": " ".join(map(str, differ)) or "-",
+                     "locked_meristem_last": float(s["locked_meristem"].iloc[n - 1]),
+                     "sbplx_seconds_median": float(s["seconds"].median()), "sbplx_seconds_max": float(s["seconds"].max()),
+                     "sbplx_evaluations_median": float(s["evaluations"].median()),
+                     "largest_end_force": float(s["grad_norm"].max())})
+    return pd.DataFrame(rows)
 
 
 def smoke(out: Path) -> None:

@@ -354,6 +354,9 @@ def test_authors_whole_run_smoke(tmp_path):
     # the derivative-free arm needs far more evaluations for the same steps: the arms really differ
     ev = runs.pivot(index="setting", columns="method", values="evaluations")
     assert (ev["sbplx"] > 100 * ev["lbfgs"]).all(), runs
+    # each SubPlex run paired step by step with its L-BFGS twin (the same first step: |dh| tiny but a number)
+    paired = re.findall(rf"^\s*L3_euler_sbplx_(\S+)_s1\s+True\s+\d+\s+\d+\s+{NUMBER}\s+({NUMBER})", out, re.M)
+    assert sorted(p[0] for p in paired) == sorted(ev.index) and all(0 <= float(p[1]) < 0.05 for p in paired), out
     drawn = pd.read_csv(tmp_path / "whole" / "whole.csv")
     assert (tmp_path / "whole" / "whole.png").stat().st_size > 0
     assert set(drawn["method"]) == {"lbfgs", "sbplx"} and set(drawn["setting"]) == set(ev.index)
